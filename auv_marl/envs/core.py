@@ -1,0 +1,474 @@
+"""The pure core of FormationEnv: transition, onboard observation, reward terms.
+
+Everything here is a pure function of ``(spec, state, params, inputs, noise)`` written against an
+array namespace ``xp`` (numpy for the reference env, ``jax.numpy`` for the batched core in
+``auv_marl.envs.vector``), so both run the same code. The env shell owns the RNG and turns
+dicts into arrays; nothing here draws random numbers.
+
+Node indexing: node 0 is the leader, node ``i + 1`` is follower ``i`` (agent order of
+``Scenario.agent_names``). Every node broadcasts a 10-vector message
+``[x, y, z, θ, ψ, ẋ, ẏ, ż, θ̇, ψ̇]`` (world-frame pose and pose rates; θ = 0 for vehicles without
+pitch, z = 0 for surface vessels).
+
+Timing of one step ``k → k + 1`` (dt seconds):
+1. each node's message is its state at ``k``; nodes that transmit put it on the network, which
+   delivers after the link delay (delay 0: visible in the observation at ``k + 1``);
+2. controls are saturated to the vehicle's input limits, then the vehicles are integrated over
+   dt with the disturbance and current held constant during the step (zero-order hold);
+3. the leader moves (virtual: exactly on the reference at ``t_{k+1}``; vehicle: a kinematic AUV
+   steered onto the reference), and the Gauss–Markov current (if any) takes one exact step.
+"""
+
+from __future__ import annotations
+
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from auv_marl.comm import ChannelNoise, channel_step
+from auv_marl.dynamics import integrate
+from auv_marl.envs.build import MODEL_ORDER, CoreSpec
+
+MESSAGE_DIM = 10  # [x, y, z, θ, ψ, ẋ, ẏ, ż, θ̇, ψ̇]
+NEIGHBOR_FEATURES = 8  # rel. position (3), rel. velocity (3), age (1), valid (1)
+OBSTACLE_FEATURES = 5  # rel. vector to the closest point (3), signed distance (1), valid (1)
+NEVER = -(2**30)  # step index meaning "never happened"
+
+
+class CoreState(NamedTuple):
+    """Complete simulation state (a pytree under JAX).
+
+    Attributes:
+        step: () int, steps taken so far (t = step · dt).
+        leader: (8,) [x, y, z, ψ, ẋ, ẏ, ż, ψ̇] leader pose and world-frame rates [m, rad, m/s, rad/s].
+        groups: one (n_g, state_dim_g) array per vehicle group (η then ν, model order).
+        applied: one (n_g, input_dim_g) array per group: the inputs applied in the last step
+            (after saturation) [N, N·m or m/s, rad/s, m/s² depending on the model].
+        channels: one ``ChannelState`` per network channel.
+        current: (3,) world-frame water velocity [m/s].
+        last_transmit: (N,) int, step of each follower's last transmission (NEVER if none).
+    """
+
+    step: Any
+    leader: Any
+    groups: tuple
+    applied: tuple
+    channels: tuple
+    current: Any
+    last_transmit: Any
+
+
+class CoreNoise(NamedTuple):
+    """Random inputs of one transition (drawn by the caller)."""
+
+    channels: tuple  # one comm ChannelNoise per channel
+    current: Any  # (3,) standard normal draws for the Gauss–Markov current
+
+
+def _wrap(angle, xp):
+    return xp.arctan2(xp.sin(angle), xp.cos(angle))
+
+
+def _column(array, index, xp):
+    """Column ``index`` of a (n, d) array, or zeros when index is None."""
+    if index is None:
+        return xp.zeros(array.shape[:-1], dtype=array.dtype)
+    return array[..., index]
+
+
+def group_messages(spec: CoreSpec, state: CoreState, xp) -> Any:
+    """(N, 10) follower messages ``[pose5, pose5 rates]`` from the current state."""
+    rows = []
+    for group, x, applied in zip(spec.groups, state.groups, state.applied):
+        model = group.model
+        zero_dist = xp.zeros((group.count, model.disturbance_dim), dtype=x.dtype)
+        current = xp.broadcast_to(state.current, (group.count, 3))
+        eta_dot = model.derivative(x, applied, zero_dist, current, group.params_nominal, xp)
+        layout = group.pose5_index
+        pose = [_column(x, j, xp) for j in layout]
+        rate = [_column(eta_dot, j, xp) for j in layout]
+        rows.append(xp.stack(pose + rate, axis=-1))
+    return xp.concatenate(rows, axis=0)
+
+
+def leader_message(state: CoreState, xp) -> Any:
+    """(10,) leader message from the leader state."""
+    lead = state.leader
+    zero = xp.zeros((), dtype=lead.dtype)
+    return xp.stack(
+        [lead[0], lead[1], lead[2], zero, lead[3], lead[4], lead[5], lead[6], zero, lead[7]]
+    )
+
+
+def positions(spec: CoreSpec, state: CoreState, xp) -> Any:
+    """(N, 3) follower positions [m]."""
+    return xp.concatenate(
+        [g.model.position(x, xp) for g, x in zip(spec.groups, state.groups)], axis=0
+    )
+
+
+def headings(spec: CoreSpec, state: CoreState, xp) -> Any:
+    """(N,) follower headings ψ [rad]."""
+    return xp.concatenate([g.model.heading(x, xp) for g, x in zip(spec.groups, state.groups)])
+
+
+def body_velocities(spec: CoreSpec, state: CoreState, xp) -> Any:
+    """(N, 5) follower body velocities, zero-padded to 5 components (model order)."""
+    rows = []
+    for group, x, applied in zip(spec.groups, state.groups, state.applied):
+        nu = group.model.body_velocity(x, applied, xp)
+        pad = 5 - nu.shape[-1]
+        if pad:
+            nu = xp.concatenate([nu, xp.zeros((group.count, pad), dtype=nu.dtype)], axis=-1)
+        rows.append(nu)
+    return xp.concatenate(rows, axis=0)
+
+
+def leader_step(spec: CoreSpec, leader, t_next, xp):
+    """Advance the leader to ``t_next``; returns the new (8,) leader state."""
+    ref = spec.reference.sample(t_next, xp)
+    if spec.leader_kind == "virtual":
+        return xp.concatenate(
+            [ref.position, xp.reshape(ref.heading, (1,)), ref.velocity,
+             xp.reshape(ref.yaw_rate, (1,))]
+        )
+    lead = spec.leader
+    ref_now = spec.reference.sample(t_next - spec.dt, xp)
+    pos, psi = leader[:3], leader[3]
+    world_cmd = ref_now.velocity + lead.gain * (ref_now.position - pos)
+    c, s = xp.cos(psi), xp.sin(psi)
+    body = xp.stack(
+        [c * world_cmd[0] + s * world_cmd[1], -s * world_cmd[0] + c * world_cmd[1], world_cmd[2]]
+    )
+    body = xp.clip(body, -lead.max_speed, lead.max_speed)
+    yaw_rate = xp.clip(
+        ref_now.yaw_rate + lead.gain * _wrap(ref_now.heading - psi, xp),
+        -lead.max_yaw_rate, lead.max_yaw_rate,
+    )
+    tau = xp.reshape(xp.concatenate([body, xp.reshape(yaw_rate, (1,))]), (1, 4))
+    model = spec.leader_model
+    zeros = xp.zeros((1, 4), dtype=tau.dtype)
+    still = xp.zeros((1, 3), dtype=tau.dtype)
+    pose = xp.reshape(leader[:4], (1, 4))
+    new_pose = integrate(
+        model.derivative, pose, spec.dt, spec.substeps, spec.method,
+        tau, zeros, still, spec.leader_params, xp,
+    )
+    world_velocity = model.world_velocity(new_pose, tau, still, xp)[0]
+    return xp.concatenate([new_pose[0], world_velocity, xp.reshape(yaw_rate, (1,))])
+
+
+def transition(spec: CoreSpec, state: CoreState, params: tuple, controls: tuple, transmit,
+               noise: CoreNoise, xp) -> CoreState:
+    """One step of the whole system (see the module docstring for the timing).
+
+    Args:
+        spec: Static scenario structure.
+        state: State at step k.
+        params: One model-params object per group for this episode (with model uncertainty).
+        controls: One (n_g, input_dim_g) array per group, physical units, before saturation.
+        transmit: (N,) bool, followers that broadcast their message at step k.
+        noise: Random draws for the network and the current.
+        xp: Array namespace.
+
+    Returns:
+        The state at step k + 1.
+    """
+    step = state.step
+    t = step * spec.dt
+    messages = xp.concatenate(
+        [xp.reshape(leader_message(state, xp), (1, MESSAGE_DIM)), group_messages(spec, state, xp)]
+    )
+    node_positions = messages[:, :3]
+    leader_sends = (step % spec.leader.transmit_period_steps) == 0
+    node_transmit = xp.concatenate([xp.reshape(leader_sends, (1,)), transmit])
+    channels = tuple(
+        channel_step(ch, ch_state, step, spec.dt, node_transmit, messages, node_positions,
+                     ch_noise, xp)
+        for ch, ch_state, ch_noise in zip(spec.channels, state.channels, noise.channels)
+    )
+
+    new_groups, new_applied = [], []
+    for group, x, p, u in zip(spec.groups, state.groups, params, controls):
+        limit = xp.asarray(group.input_limit)
+        applied = xp.clip(u, -limit, limit)
+        if group.disturbance is None:
+            dist = xp.zeros((group.count, group.model.disturbance_dim), dtype=x.dtype)
+        else:
+            dist = xp.broadcast_to(
+                group.disturbance.value(t, xp), (group.count, group.model.disturbance_dim)
+            )
+        current = xp.broadcast_to(state.current, (group.count, 3))
+        new_x = integrate(group.model.derivative, x, spec.dt, spec.substeps, spec.method,
+                          applied, dist, current, p, xp)
+        new_groups.append(new_x)
+        new_applied.append(applied)
+
+    current = state.current
+    if spec.current_model is not None and hasattr(spec.current_model, "step"):
+        current = spec.current_model.step(current, spec.dt, noise.current, xp)
+
+    last_transmit = xp.where(transmit, step, state.last_transmit)
+    return CoreState(
+        step=step + 1,
+        leader=leader_step(spec, state.leader, (step + 1) * spec.dt, xp),
+        groups=tuple(new_groups),
+        applied=tuple(new_applied),
+        channels=channels,
+        current=current,
+        last_transmit=last_transmit,
+    )
+
+
+def _rotate_to_body(vectors, psi, xp):
+    """Rotate world vectors (N, ..., 3) into each agent's yaw frame; psi is (N,)."""
+    extra = vectors.ndim - 2
+    c = xp.reshape(xp.cos(psi), (-1,) + (1,) * extra)
+    s = xp.reshape(xp.sin(psi), (-1,) + (1,) * extra)
+    vx, vy, vz = vectors[..., 0], vectors[..., 1], vectors[..., 2]
+    return xp.stack([c * vx + s * vy, -s * vx + c * vy, vz], axis=-1)
+
+
+def base_offsets(spec: CoreSpec, t, xp):
+    """(N, 3) formation offsets δ_i(t) at leader heading 0."""
+    return spec.formation.offsets(t, xp.zeros(()), xp)
+
+
+def formation_offsets(spec: CoreSpec, t, leader_headings, xp, base=None):
+    """(N, 3) world-frame formation offsets δ_i(t) for the given (N,) leader headings.
+
+    ``base`` may pass precomputed ``base_offsets(spec, t, xp)``.
+    """
+    if base is None:
+        base = base_offsets(spec, t, xp)
+    if not spec.formation_rotates:
+        return base
+    c, s = xp.cos(leader_headings), xp.sin(leader_headings)
+    return xp.stack(
+        [c * base[:, 0] - s * base[:, 1], s * base[:, 0] + c * base[:, 1], base[:, 2]], axis=-1
+    )
+
+
+class LeaderEstimate(NamedTuple):
+    """Each follower's onboard estimate of the leader (from received messages only)."""
+
+    position: Any  # (N, 3) [m]
+    velocity: Any  # (N, 3) [m/s]
+    heading: Any  # (N,) [rad]
+    known: Any  # (N,) bool: any leader or neighbour information received
+
+
+def neighbor_messages(spec: CoreSpec, state: CoreState, xp):
+    """Held neighbour messages of the first channel: (payload (N,K,10), age (N,K), valid (N,K))."""
+    channel = state.channels[0]
+    recv = spec.neighbor_index_recv  # (N, K) receiving node ids
+    send = spec.neighbor_index_send  # (N, K) sending node ids
+    payload = channel.held_payload[recv, send]
+    sent = channel.held_send_step[recv, send]
+    valid = spec.neighbor_mask & (sent >= 0)
+    age = xp.where(valid, state.step - sent, 0)
+    return payload, age, valid
+
+
+def leader_estimate(spec: CoreSpec, state: CoreState, xp, base=None) -> LeaderEstimate:
+    """Leader estimate: the held leader message (extrapolated by its age) when pinned, else
+    the a_ij-weighted mean of neighbours' implied leader positions p_j + v_j·age − δ_j."""
+    channel = state.channels[0]
+    followers = xp.arange(1, spec.n_followers + 1)
+    lead_msg = channel.held_payload[followers, 0]  # (N, 10)
+    lead_sent = channel.held_send_step[followers, 0]
+    lead_valid = spec.pinned & (lead_sent >= 0)
+    lead_age = xp.where(lead_valid, state.step - lead_sent, 0) * spec.dt
+    lead_pos = lead_msg[:, :3] + lead_msg[:, 5:8] * lead_age[:, None]
+    lead_psi = lead_msg[:, 4] + lead_msg[:, 9] * lead_age
+
+    payload, age, valid = neighbor_messages(spec, state, xp)
+    t = state.step * spec.dt
+    age_s = age * spec.dt
+    nbr_psi = payload[..., 4]
+    nbr_pos = payload[..., :3] + payload[..., 5:8] * age_s[..., None]
+    nbr_offsets = formation_offsets_for(spec, t, nbr_psi, xp, base)  # (N, K, 3)
+    implied = nbr_pos - nbr_offsets
+    weights = xp.where(valid, spec.neighbor_weight, 0.0)
+    total = xp.sum(weights, axis=-1)
+    safe = xp.where(total > 0, total, 1.0)
+    nbr_est = xp.sum(weights[..., None] * implied, axis=1) / safe[:, None]
+    nbr_vel = xp.sum(weights[..., None] * payload[..., 5:8], axis=1) / safe[:, None]
+    nbr_heading = xp.arctan2(
+        xp.sum(weights * xp.sin(nbr_psi), axis=-1), xp.sum(weights * xp.cos(nbr_psi), axis=-1)
+    )
+    has_nbr = total > 0
+    position = xp.where(lead_valid[:, None], lead_pos, xp.where(has_nbr[:, None], nbr_est, 0.0))
+    velocity = xp.where(
+        lead_valid[:, None], lead_msg[:, 5:8], xp.where(has_nbr[:, None], nbr_vel, 0.0)
+    )
+    heading = xp.where(lead_valid, lead_psi, xp.where(has_nbr, nbr_heading, 0.0))
+    return LeaderEstimate(position, velocity, heading, lead_valid | has_nbr)
+
+
+def formation_offsets_for(spec: CoreSpec, t, nbr_headings, xp, base=None):
+    """(N, K, 3) offsets δ_j of each agent's neighbours j, with headings (N, K)."""
+    if base is None:
+        base = base_offsets(spec, t, xp)
+    base = xp.concatenate([base, xp.zeros((1, 3), dtype=base.dtype)])  # pad row for masked slots
+    rows = base[spec.neighbor_follower_index]  # (N, K, 3)
+    if not spec.formation_rotates:
+        return rows
+    c, s = xp.cos(nbr_headings), xp.sin(nbr_headings)
+    return xp.stack(
+        [c * rows[..., 0] - s * rows[..., 1], s * rows[..., 0] + c * rows[..., 1], rows[..., 2]],
+        axis=-1,
+    )
+
+
+def observe(spec: CoreSpec, state: CoreState, xp):
+    """(N, obs_dim) float32 observations, built from onboard information only.
+
+    Layout: see ``FormationEnv``'s docstring (and ``spec.observation_layout``).
+    """
+    sens = spec.sensing
+    pos = positions(spec, state, xp)
+    psi = headings(spec, state, xp)
+    t = state.step * spec.dt
+    base = base_offsets(spec, t, xp)
+    est = leader_estimate(spec, state, xp, base)
+    desired = est.position + formation_offsets(spec, t, est.heading, xp, base)
+    error = (pos - desired) * spec.vertical_weight
+    error_body = _rotate_to_body(error, psi, xp) * est.known[:, None]
+    heading_error = _wrap(psi - est.heading, xp) * est.known
+    own_velocity = body_velocities(spec, state, xp)
+    leader_velocity = _rotate_to_body(est.velocity, psi, xp)
+
+    payload, age, valid = neighbor_messages(spec, state, xp)
+    rel_pos = _rotate_to_body(payload[..., :3] - pos[:, None, :], psi, xp)
+    nbr_velocity = _rotate_to_body(payload[..., 5:8], psi, xp)
+    vf = valid[..., None]
+    nbr = xp.concatenate(
+        [
+            rel_pos * vf / sens.position_scale,
+            nbr_velocity * vf / sens.velocity_scale,
+            (age / sens.age_scale)[..., None] * vf,
+            vf * 1.0,
+        ],
+        axis=-1,
+    )
+    parts = [
+        spec.model_onehot,
+        error_body / sens.position_scale,
+        xp.stack([xp.sin(heading_error), xp.cos(heading_error)], axis=-1),
+        own_velocity / sens.velocity_scale,
+        leader_velocity / sens.velocity_scale,
+        est.known[:, None] * 1.0,
+        xp.reshape(nbr, (spec.n_followers, -1)),
+    ]
+    if sens.k_obstacles > 0 and spec.obstacles.n_obstacles == 0:
+        parts.append(xp.zeros((spec.n_followers, sens.k_obstacles * OBSTACLE_FEATURES)))
+    elif sens.k_obstacles > 0:
+        rel, dist, mask = spec.obstacles.nearest(pos, sens.k_obstacles, sens.range, xp)
+        mf = mask[..., None]
+        obs_feat = xp.concatenate(
+            [
+                _rotate_to_body(rel, psi, xp) * mf / sens.position_scale,
+                (dist / sens.position_scale)[..., None] * mf,
+                mf * 1.0,
+            ],
+            axis=-1,
+        )
+        parts.append(xp.reshape(obs_feat, (spec.n_followers, -1)))
+    since = state.step - state.last_transmit
+    parts.append(xp.reshape(xp.minimum(since, 10**6) / sens.age_scale, (-1, 1)))
+    obs = xp.concatenate([xp.asarray(p, dtype=pos.dtype) for p in parts], axis=-1)
+    return xp.clip(obs, -sens.clip, sens.clip).astype(xp.float32)
+
+
+class StepTerms(NamedTuple):
+    """Per-agent quantities of the current state used for rewards, metrics and episode end."""
+
+    positions: Any  # (N, 3) follower positions [m]
+    formation_error: Any  # (N,) true ‖p_i − (p_L + δ_i)‖ [m] (horizontal for surface vessels)
+    obstacle_clearance: Any  # (N,) min signed distance to any obstacle [m] (inf if none)
+    vehicle_distance: Any  # (N,) min distance to any other vehicle [m] (inf if alone)
+    collided: Any  # (N,) bool
+
+
+def step_terms(spec: CoreSpec, state: CoreState, xp) -> StepTerms:
+    """True (privileged) per-agent terms of ``state`` for reward and metrics."""
+    pos = positions(spec, state, xp)
+    t = state.step * spec.dt
+    lead_psi = xp.broadcast_to(state.leader[3], (spec.n_followers,))
+    desired = state.leader[:3] + formation_offsets(spec, t, lead_psi, xp)
+    error = xp.sqrt(xp.sum(((pos - desired) * spec.vertical_weight) ** 2, axis=-1))
+    if spec.obstacles.n_obstacles > 0:
+        clearance = xp.min(spec.obstacles.signed_distance(pos, xp), axis=-1)
+    else:
+        clearance = xp.full((spec.n_followers,), xp.inf)
+    if spec.leader_kind == "vehicle":
+        others = xp.concatenate([pos, xp.reshape(state.leader[:3], (1, 3))])
+    else:
+        others = pos
+    diff = pos[:, None, :] - others[None, :, :]
+    dist = xp.sqrt(xp.sum(diff**2, axis=-1) + 0.0)
+    self_mask = spec.self_mask_with_leader if spec.leader_kind == "vehicle" else spec.self_mask
+    dist = xp.where(self_mask, xp.inf, dist)
+    vehicle_distance = xp.min(dist, axis=-1) if others.shape[0] > 1 else xp.full(
+        (spec.n_followers,), xp.inf
+    )
+    collided = (clearance < spec.vehicle_radius) | (vehicle_distance < spec.collision_radius)
+    return StepTerms(pos, error, clearance, vehicle_distance, collided)
+
+
+def reward_components(spec: CoreSpec, terms: StepTerms, applied: tuple, transmit, xp) -> dict:
+    """Named per-agent reward terms (each ≤ 0, already weighted), arrays of shape (N,)."""
+    w = spec.reward
+    formation = -w.formation * xp.minimum(terms.formation_error, w.formation_cap)
+    proximity = xp.clip((w.obstacle_margin - terms.obstacle_clearance) / w.obstacle_margin, 0, 1)
+    obstacle = -w.obstacle * proximity if w.obstacle_margin > 0 else formation * 0.0
+    collision = -w.collision * terms.collided
+    comm = -(w.comm + spec.cost_per_transmission) * transmit
+    efforts = [
+        xp.mean((a / xp.asarray(g.input_limit)) ** 2, axis=-1)
+        for g, a in zip(spec.groups, applied)
+    ]
+    effort = -w.effort * xp.concatenate(efforts)
+    return {
+        "formation": formation,
+        "obstacle": obstacle,
+        "collision": collision * 1.0,
+        "comm": comm * 1.0,
+        "effort": effort,
+    }
+
+
+def initial_state(spec: CoreSpec, group_states: tuple, current, xp=np) -> CoreState:
+    """The state at step 0 from initial group states and current."""
+    from auv_marl.comm import init_channel_state
+
+    leader = spec.initial_leader
+    return CoreState(
+        step=0,
+        leader=xp.asarray(leader),
+        groups=tuple(xp.asarray(x) for x in group_states),
+        applied=tuple(xp.zeros((g.count, g.model.input_dim)) for g in spec.groups),
+        channels=tuple(
+            init_channel_state(ch, spec.n_followers + 1, xp, dt=spec.dt) for ch in spec.channels
+        ),
+        current=xp.asarray(current, dtype=float),
+        last_transmit=xp.full((spec.n_followers,), NEVER),
+    )
+
+
+__all__ = [
+    "MESSAGE_DIM",
+    "MODEL_ORDER",
+    "ChannelNoise",
+    "CoreNoise",
+    "CoreState",
+    "LeaderEstimate",
+    "StepTerms",
+    "initial_state",
+    "leader_estimate",
+    "observe",
+    "reward_components",
+    "step_terms",
+    "transition",
+]

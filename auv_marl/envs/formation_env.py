@@ -1,0 +1,431 @@
+"""FormationEnv: the PettingZoo parallel environment of auv_marl.
+
+The env is a thin shell over the pure core (``auv_marl.envs.core``): it owns the RNG and the
+current state, validates and scales actions, draws the per-step noise, and turns arrays into
+per-agent dicts. See the class docstring for the full spec.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import gymnasium
+import numpy as np
+from pettingzoo import ParallelEnv
+
+from auv_marl.comm import sample_channel_noise
+from auv_marl.dynamics import perturb_params
+from auv_marl.envs import core
+from auv_marl.envs.build import MODEL_ORDER, build_core_spec
+from auv_marl.envs.metrics import EpisodeMetrics
+from auv_marl.envs.views import LocalView, build_views
+from auv_marl.scenario import Scenario, load_scenario
+
+ACTION_MODES = ("control", "trigger")
+BACKENDS = ("numpy", "jax")
+
+
+class FormationEnv(ParallelEnv):
+    """Leader–follower formation of marine vehicles over an acoustic network (v0).
+
+    **Agents** are the followers, named ``{prefix}_{k}`` (``auv_1``, ``usv_2``, …) in the order
+    of the scenario's team groups; the leader is virtual (a point on the reference) or a
+    scripted kinematic AUV. All agents of a scenario share one observation and one action
+    space (per-type parts are zero-padded and a vehicle-type one-hot is included), so a single
+    shared policy and SuperSuit vectorization work on every scenario.
+
+    **Actions.** ``action_mode="control"``: ``Box(-1, 1, (m + 1,), float32)`` with
+    ``m = max input_dim`` over the team. Components ``0..input_dim−1`` are scaled by the
+    vehicle's input limits (e.g. ±200 N / N·m for the WL-2 AUV, ±[2, 2, 2 m/s, 1 rad/s] for the
+    kinematic AUV); padding components beyond the vehicle's ``input_dim`` are ignored; the last
+    component is the transmit decision (``> 0``: broadcast my message this step). Finite
+    out-of-range values are clipped to [−1, 1]; NaN/inf, wrong shapes, unknown or finished
+    agents raise ``ValueError``. ``action_mode="trigger"``: ``Discrete(2)`` transmit decision;
+    the control comes from ``base_controller`` (a Policy whose ``act(views)`` returns
+    control-mode actions; its own transmit component is ignored).
+
+    **Observation** (float32, every component clipped to ``[−clip, clip]``), indices for K
+    neighbour slots and k obstacle slots (``spec.n_neighbor_slots``, ``sensing.k_obstacles``):
+
+    ======================  =====================================================  =========
+    indices                 meaning                                                scale
+    ======================  =====================================================  =========
+    0–4                     vehicle type one-hot: kinematic_auv, double_integrator_auv,
+                            auv5, auv5_full, usv3                                  –
+    5–7                     formation error p_i − (p̂_L + δ_i), own yaw frame       /pos
+    8–9                     sin, cos of heading error ψ_i − ψ̂_L                    –
+    10–14                   own body velocities ν (model order, zero-padded)       /vel
+    15–17                   leader velocity estimate, own yaw frame                /vel
+    18                      leader estimate known (1) or not (0)                   –
+    19 … 19+8K−1            per neighbour slot: relative position (3, own yaw
+                            frame), its velocity (3, own yaw frame), message age
+                            [steps], valid flag                                    /pos, /vel,
+                                                                                   /age
+    next 5k                 per obstacle slot (nearest first, within sensing
+                            range): vector to the closest surface point (3, own
+                            yaw frame), signed distance, valid flag                /pos
+    last                    steps since own last transmission                      /age
+    ======================  =====================================================  =========
+
+    The leader estimate p̂_L uses only received messages: the held leader message advanced by
+    its age when the agent is pinned, otherwise the a_ij-weighted mean of the neighbours'
+    implied leader positions p_j − δ_j. Scales ``pos``, ``vel``, ``age`` and ``clip`` come from
+    the scenario's ``sensing`` section.
+
+    **Reward** per agent = sum of named terms (each ≤ 0, reported in ``infos[agent]["reward_terms"]``):
+    ``formation`` −w·min(‖e_i‖, cap) with the true error; ``obstacle`` −w·clip((margin −
+    clearance)/margin, 0, 1); ``collision`` −w if the agent is within ``vehicle_radius`` of an
+    obstacle or ``collision_radius`` of another vehicle; ``comm`` −(w + Σ channel costs) per
+    transmission; ``effort`` −w·mean((τ/τ_max)²).
+
+    **Episode end.** ``terminated`` for every agent on any collision (if
+    ``terminate_on_collision``) or on a numerical failure (non-finite state:
+    ``infos[agent]["numerical_failure"] = True``, the last finite observation is returned, and
+    the env must be reset). ``truncated`` for every agent at ``max_steps``. Finished agents
+    leave ``agents``; ``infos[agent]["episode"]`` then holds the episode metrics.
+
+    ``state()`` is the privileged global state (float32): leader (8), every group's state
+    flattened, and the time.
+
+    Version history: v0 — first release.
+    """
+
+    metadata = {
+        "name": "auv_marl/Formation-v0",
+        "render_modes": ["human", "rgb_array"],
+        "render_fps": 10,
+        "is_parallelizable": True,
+    }
+
+    def __init__(
+        self,
+        scenario: str | Path | Scenario = "training_small",
+        action_mode: str = "control",
+        render_mode: str | None = None,
+        base_controller: Any = None,
+        backend: str = "numpy",
+        **overrides: Any,
+    ) -> None:
+        """Create the env.
+
+        Args:
+            scenario: Bundled scenario name, YAML path or Scenario.
+            action_mode: ``"control"`` or ``"trigger"``.
+            render_mode: None, ``"rgb_array"`` or ``"human"``.
+            base_controller: Policy computing the control in trigger mode (required there).
+            backend: ``"numpy"`` (float64 reference) or ``"jax"`` (the same core functions,
+                jitted; float32 unless ``jax_enable_x64`` is set; first step compiles).
+            **overrides: Scenario field overrides (see ``load_scenario``).
+        """
+        if action_mode not in ACTION_MODES:
+            raise ValueError(f"action_mode: expected one of {ACTION_MODES}, got {action_mode!r}")
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise ValueError(
+                f"render_mode: expected None or one of {self.metadata['render_modes']}, "
+                f"got {render_mode!r}"
+            )
+        if backend not in BACKENDS:
+            raise ValueError(f"backend: expected one of {BACKENDS}, got {backend!r}")
+        if action_mode == "trigger" and base_controller is None:
+            raise ValueError(
+                "action_mode='trigger' needs a base_controller (a Policy); "
+                "auv_marl.make_env supplies the built-in formation PD law by default"
+            )
+        self.scenario = load_scenario(scenario, **overrides)
+        self.spec_core = build_core_spec(self.scenario)
+        self.action_mode = action_mode
+        self.backend = backend
+        self._jax_step = None
+        self.render_mode = render_mode
+        self.base_controller = base_controller
+        self.possible_agents = list(self.scenario.agent_names)
+        self.agents: list[str] = []
+        self._group_of = {}
+        for gi, group in enumerate(self.spec_core.groups):
+            for local, name in enumerate(group.agent_names):
+                self._group_of[name] = (gi, local)
+        clip = self.scenario.sensing.clip
+        obs_space = gymnasium.spaces.Box(-clip, clip, (self.spec_core.obs_dim,), np.float32)
+        if action_mode == "control":
+            act_space = gymnasium.spaces.Box(
+                -1.0, 1.0, (self.spec_core.max_input_dim + 1,), np.float32
+            )
+        else:
+            act_space = gymnasium.spaces.Discrete(2)
+        self._observation_spaces = {a: obs_space for a in self.possible_agents}
+        self._action_spaces = {a: act_space for a in self.possible_agents}
+        self._rng = np.random.default_rng()
+        self._state: core.CoreState | None = None
+        self._obs: np.ndarray | None = None
+        self._params: tuple = ()
+        self._metrics: EpisodeMetrics | None = None
+        self._renderer = None
+
+    # ------------------------------------------------------------------ spaces
+    def observation_space(self, agent: str) -> gymnasium.spaces.Box:
+        """The (shared) observation space; the same object on every call."""
+        return self._observation_spaces[agent]
+
+    def action_space(self, agent: str) -> gymnasium.spaces.Space:
+        """The (shared) action space; the same object on every call."""
+        return self._action_spaces[agent]
+
+    @property
+    def state_space(self) -> gymnasium.spaces.Box:
+        """Space of :meth:`state`."""
+        size = 8 + sum(g.count * g.model.state_dim for g in self.spec_core.groups) + 1
+        return gymnasium.spaces.Box(-np.inf, np.inf, (size,), np.float32)
+
+    # ------------------------------------------------------------------ reset
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        """Start an episode; same seed and config give an identical episode."""
+        if seed is not None:
+            self._rng = np.random.default_rng(seed)
+        spec = self.spec_core
+        params, states = [], []
+        for group in spec.groups:
+            if group.uncertainty > 0:
+                params.append(
+                    perturb_params(group.params_nominal, group.uncertainty, group.count, self._rng)
+                )
+            else:
+                params.append(group.params_nominal)
+            if group.initial_states is not None:
+                states.append(group.initial_states.copy())
+            else:
+                pose = self._rng.uniform(group.initial_low, group.initial_high,
+                                         (group.count, len(group.initial_low)))
+                velocity = np.broadcast_to(group.initial_velocity,
+                                           (group.count, len(group.initial_velocity)))
+                states.append(np.concatenate([pose, velocity], axis=1))
+        current = spec.initial_current
+        if spec.current_model is not None and hasattr(spec.current_model, "initial"):
+            current = np.asarray(spec.current_model.initial(self._rng), float)
+        self._params = tuple(params)
+        self._state = core.initial_state(spec, tuple(states), current, np)
+        self._obs = core.observe(spec, self._state, np)
+        self.agents = list(self.possible_agents)
+        self._metrics = EpisodeMetrics(spec)
+        self._metrics.record(self._state, core.step_terms(spec, self._state, np), None, None)
+        if self.base_controller is not None:
+            self.base_controller.reset(self, None if seed is None else seed)
+        observations = {a: self._obs[i] for i, a in enumerate(self.possible_agents)}
+        infos = {a: {} for a in self.agents}
+        return observations, infos
+
+    # ------------------------------------------------------------------ step
+    def step(self, actions: dict[str, Any]):
+        """Advance one step; see the class docstring for action semantics and episode end."""
+        if self._state is None:
+            raise RuntimeError("call reset() before step()")
+        spec = self.spec_core
+        self._check_agents(actions)
+        if self.action_mode == "trigger":
+            transmit = np.array([self._parse_trigger(a, actions[a]) for a in self.agents])
+            base_actions = self.base_controller.act(self.local_views())
+            controls = self._controls_from(base_actions, source="base_controller")
+        else:
+            controls = self._controls_from(actions, source="actions")
+            transmit = np.array(
+                [float(np.asarray(actions[a], dtype=np.float64)[-1]) > 0 for a in self.agents]
+            )
+        noise = core.CoreNoise(
+            channels=tuple(sample_channel_noise(self._rng, spec.n_followers + 1)
+                           for _ in spec.channels),
+            current=self._rng.standard_normal(3),
+        )
+        new_state, obs, terms, components = self._advance(controls, transmit, noise)
+        failure = self._numerical_failure(new_state)
+        agents = list(self.agents)
+        if failure:
+            rewards = {a: 0.0 for a in agents}
+            infos = {a: {"numerical_failure": True, "failure": failure} for a in agents}
+            terminations = {a: True for a in agents}
+            truncations = {a: False for a in agents}
+            observations = {a: self._obs[i] for i, a in enumerate(self.possible_agents)
+                            if a in agents}
+            self._metrics.numerical_failure = failure
+            for a in agents:
+                infos[a]["episode"] = self._metrics.summary()
+            self.agents = []
+            return observations, rewards, terminations, truncations, infos
+
+        self._state = new_state
+        self._obs = obs
+        self._metrics.record(new_state, terms, transmit, new_state.applied)
+        collided = bool(np.any(terms.collided))
+        terminated = collided and self.scenario.terminate_on_collision
+        truncated = (not terminated) and new_state.step >= self.scenario.max_steps
+        observations, rewards, infos = {}, {}, {}
+        for i, a in enumerate(self.possible_agents):
+            if a not in agents:
+                continue
+            observations[a] = self._obs[i]
+            named = {k: float(v[i]) for k, v in components.items()}
+            rewards[a] = float(sum(named.values()))
+            infos[a] = {
+                "reward_terms": named,
+                "formation_error": float(terms.formation_error[i]),
+                "obstacle_clearance": float(terms.obstacle_clearance[i]),
+                "vehicle_distance": float(terms.vehicle_distance[i]),
+                "collided": bool(terms.collided[i]),
+                "transmitted": bool(transmit[i]),
+                "numerical_failure": False,
+            }
+        terminations = {a: terminated for a in agents}
+        truncations = {a: truncated for a in agents}
+        if terminated or truncated:
+            summary = self._metrics.summary()
+            for a in agents:
+                infos[a]["episode"] = summary
+            self.agents = []
+        if self.render_mode == "human":
+            self.render()
+        return observations, rewards, terminations, truncations, infos
+
+    def _advance(self, controls: tuple, transmit: np.ndarray, noise: core.CoreNoise):
+        """Run the pure core one step: (new state, observations, step terms, reward terms)."""
+        spec = self.spec_core
+        if self.backend == "numpy":
+            new_state = core.transition(spec, self._state, self._params, controls, transmit,
+                                        noise, np)
+            obs = core.observe(spec, new_state, np)
+            terms = core.step_terms(spec, new_state, np)
+            components = core.reward_components(spec, terms, new_state.applied, transmit, np)
+            return new_state, obs, terms, components
+        import jax
+
+        from auv_marl.envs.vector import make_jax_step
+
+        if self._jax_step is None:
+            self._jax_step = make_jax_step(spec)
+        out = jax.device_get(
+            self._jax_step(self._state, self._params, controls, transmit, noise)
+        )
+        state = jax.tree_util.tree_map(np.asarray, out.state)
+        state = state._replace(step=int(state.step))
+        return state, np.asarray(out.observation), out.terms, out.components
+
+    def _check_agents(self, actions: dict[str, Any]) -> None:
+        if not isinstance(actions, dict):
+            raise ValueError(f"actions: expected a dict agent -> action, got {type(actions).__name__}")
+        for agent in actions:
+            if agent not in self._group_of:
+                raise ValueError(
+                    f"agent {agent!r}: unknown (agents: {', '.join(self.possible_agents)})"
+                )
+            if agent not in self.agents:
+                raise ValueError(f"agent {agent!r}: is done (terminated or truncated); reset first")
+        missing = [a for a in self.agents if a not in actions]
+        if missing:
+            raise ValueError(f"agent {missing[0]!r}: no action given (every live agent must act)")
+
+    def _parse_trigger(self, agent: str, action: Any) -> bool:
+        value = np.asarray(action)
+        if value.shape not in ((), (1,)) or not np.issubdtype(value.dtype, np.number):
+            raise ValueError(
+                f"agent {agent!r}: trigger action must be 0 or 1, got {action!r}"
+            )
+        value = value.reshape(())
+        if not np.isfinite(value) or value not in (0, 1):
+            raise ValueError(f"agent {agent!r}: trigger action must be 0 or 1, got {action!r}")
+        return bool(value == 1)
+
+    def _controls_from(self, actions: dict[str, Any], source: str) -> tuple:
+        spec = self.spec_core
+        shape = (spec.max_input_dim + 1,)
+        controls = []
+        for group, x in zip(spec.groups, self._state.groups):
+            rows = []
+            for name in group.agent_names:
+                if name not in actions:
+                    raise ValueError(f"agent {name!r}: {source} has no action for it")
+                a = np.asarray(actions[name], dtype=np.float64)
+                if a.shape != shape:
+                    raise ValueError(
+                        f"agent {name!r}: {source} action has shape {a.shape}, expected {shape}"
+                    )
+                if not np.all(np.isfinite(a)):
+                    raise ValueError(
+                        f"agent {name!r}: {source} action is not finite: {a.tolist()}"
+                    )
+                rows.append(np.clip(a[: group.model.input_dim], -1.0, 1.0))
+            controls.append(np.asarray(rows) * group.input_limit)
+        return tuple(controls)
+
+    def _numerical_failure(self, state: core.CoreState) -> str:
+        if not np.all(np.isfinite(state.leader)):
+            return "leader state is not finite"
+        for group, x in zip(self.spec_core.groups, state.groups):
+            bad = ~np.all(np.isfinite(x), axis=1)
+            if np.any(bad):
+                names = [group.agent_names[i] for i in np.flatnonzero(bad)]
+                return f"state of {', '.join(names)} is not finite"
+        return ""
+
+    # ------------------------------------------------------------------ access
+    def local_views(self, agents: list[str] | None = None) -> dict[str, LocalView]:
+        """Onboard information of each live agent (what scripted policies act on)."""
+        if self._state is None:
+            raise RuntimeError("call reset() before local_views()")
+        return build_views(self.spec_core, self._state, self._obs,
+                           self.agents if agents is None else agents)
+
+    def state(self) -> np.ndarray:
+        """Privileged global state (for centralised critics)."""
+        if self._state is None:
+            raise RuntimeError("call reset() before state()")
+        parts = [self._state.leader] + [x.ravel() for x in self._state.groups]
+        parts.append(np.array([self._state.step * self.scenario.dt]))
+        return np.concatenate(parts).astype(np.float32)
+
+    @property
+    def core_state(self) -> core.CoreState:
+        """The current pure-core state (read-only use)."""
+        return self._state
+
+    @property
+    def episode_params(self) -> tuple:
+        """This episode's per-group model parameters (with model uncertainty applied)."""
+        return self._params
+
+    def episode_metrics(self) -> dict[str, Any]:
+        """Metrics of the episode so far (see ``EpisodeMetrics.summary``)."""
+        if self._metrics is None:
+            raise RuntimeError("call reset() before episode_metrics()")
+        return self._metrics.summary()
+
+    @property
+    def vehicle_types(self) -> tuple[str, ...]:
+        """Vehicle model names in the order of the observation's one-hot block."""
+        return MODEL_ORDER
+
+    # ------------------------------------------------------------------ render
+    def render(self):
+        """``rgb_array``: an (H, W, 3) uint8 frame; ``human``: draw in a window."""
+        if self.render_mode is None:
+            gymnasium.logger.warn("render() called without a render_mode; nothing to render")
+            return None
+        from auv_marl.envs.render import Renderer
+
+        if self._renderer is None:
+            self._renderer = Renderer(self.spec_core, human=self.render_mode == "human")
+        return self._renderer.draw(self._state, self._metrics)
+
+    def close(self) -> None:
+        """Release the renderer."""
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def __getstate__(self):
+        state = self.__dict__.copy()
+        state["_renderer"] = None
+        return state
+
+    def __repr__(self) -> str:
+        return (
+            f"FormationEnv({self.scenario.name!r}, action_mode={self.action_mode!r}, "
+            f"agents={len(self.possible_agents)})"
+        )

@@ -1,0 +1,136 @@
+"""Offscreen 3D rendering of FormationEnv with matplotlib (Agg), and GIF writing."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from auv_marl.envs import core
+from auv_marl.envs.build import CoreSpec
+
+TYPE_COLORS = {
+    "kinematic_auv": "tab:blue",
+    "double_integrator_auv": "tab:purple",
+    "auv5": "tab:green",
+    "auv5_full": "tab:olive",
+    "usv3": "tab:orange",
+}
+TRAIL_LENGTH = 200  # steps of trail kept per vehicle
+
+
+class Renderer:
+    """Draws vehicles, trails, obstacles, formation targets and communication links.
+
+    ``draw`` returns an ``(H, W, 3)`` uint8 array; in human mode it also shows the figure
+    in a window (``plt.pause``), when a display backend is available.
+    """
+
+    def __init__(self, spec: CoreSpec, human: bool = False, size: tuple[int, int] = (640, 480)):
+        import matplotlib
+
+        if not human:
+            matplotlib.use("Agg", force=False)
+        import matplotlib.pyplot as plt
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+        self.spec = spec
+        self.human = human
+        self._plt = plt
+        dpi = 80
+        if human:
+            self.fig = plt.figure(figsize=(size[0] / dpi, size[1] / dpi), dpi=dpi)
+        else:
+            from matplotlib.figure import Figure
+
+            self.fig = Figure(figsize=(size[0] / dpi, size[1] / dpi), dpi=dpi)
+            FigureCanvasAgg(self.fig)
+        self.ax = self.fig.add_subplot(projection="3d")
+        self.trails: list[np.ndarray] = []
+        self.leader_trail: list[np.ndarray] = []
+
+    def draw(self, state: core.CoreState, metrics=None) -> np.ndarray:
+        """Render ``state``; returns the RGB frame."""
+        spec = self.spec
+        pos = core.positions(spec, state, np)
+        leader = np.asarray(state.leader[:3])
+        self.trails.append(pos.copy())
+        self.leader_trail.append(leader.copy())
+        self.trails = self.trails[-TRAIL_LENGTH:]
+        self.leader_trail = self.leader_trail[-TRAIL_LENGTH:]
+        ax = self.ax
+        ax.cla()
+        self._draw_obstacles(ax)
+        trail = np.asarray(self.trails)  # (T, N, 3)
+        lead_trail = np.asarray(self.leader_trail)
+        ax.plot(lead_trail[:, 0], lead_trail[:, 1], lead_trail[:, 2], "r--", lw=1)
+        ax.scatter(*leader, c="red", marker="*", s=80, label="leader")
+        psi = np.full(spec.n_followers, state.leader[3])
+        desired = leader + core.formation_offsets(spec, state.step * spec.dt, psi, np)
+        for group in spec.groups:
+            color = TYPE_COLORS.get(group.model.name, "k")
+            sl = slice(group.start, group.start + group.count)
+            for i in range(group.start, group.start + group.count):
+                ax.plot(trail[:, i, 0], trail[:, i, 1], trail[:, i, 2], color=color, lw=0.8)
+            ax.scatter(pos[sl, 0], pos[sl, 1], pos[sl, 2], c=color, s=30, label=group.model.name)
+        ax.scatter(desired[:, 0], desired[:, 1], desired[:, 2], c="k", marker="x", s=15)
+        receive = spec.channels[0].graph.receive_matrix
+        nodes = np.concatenate([leader[None], pos])
+        for i, j in zip(*np.nonzero(receive)):
+            ax.plot(*zip(nodes[i], nodes[j]), color="gray", lw=0.5, alpha=0.5)
+        everything = np.concatenate([trail.reshape(-1, 3), lead_trail, desired])
+        center = everything.mean(axis=0)
+        half = max(np.ptp(everything, axis=0).max() / 2.0, 5.0) * 1.1
+        ax.set_xlim(center[0] - half, center[0] + half)
+        ax.set_ylim(center[1] - half, center[1] + half)
+        ax.set_zlim(center[2] - half, center[2] + half)
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        ax.set_zlabel("z [m]")
+        ax.set_title(f"{spec.scenario.name}  t = {state.step * spec.dt:.1f} s", fontsize=9)
+        ax.legend(loc="upper left", fontsize=7)
+        self.fig.canvas.draw()
+        frame = np.asarray(self.fig.canvas.buffer_rgba())[..., :3].copy()
+        if self.human:
+            self._plt.pause(0.001)
+        return frame
+
+    def _draw_obstacles(self, ax) -> None:
+        u, v = np.mgrid[0 : 2 * np.pi : 16j, 0 : np.pi : 8j]
+        for obstacle in self.spec.obstacles.obstacles:
+            kind = type(obstacle).__name__
+            if kind == "Sphere":
+                c, r = np.asarray(obstacle.center), float(obstacle.radius)
+                ax.plot_wireframe(c[0] + r * np.cos(u) * np.sin(v), c[1] + r * np.sin(u) * np.sin(v),
+                                  c[2] + r * np.cos(v), color="gray", lw=0.4)
+            elif kind == "VerticalCylinder":
+                c, r = np.asarray(obstacle.center_xy), float(obstacle.radius)
+                theta, z = np.mgrid[0 : 2 * np.pi : 16j, 0:1:2j]
+                zz = obstacle.z_min + z * (obstacle.z_max - obstacle.z_min)
+                ax.plot_wireframe(c[0] + r * np.cos(theta), c[1] + r * np.sin(theta), zz,
+                                  color="gray", lw=0.4)
+            elif kind == "Box":
+                c, h = np.asarray(obstacle.center), np.asarray(obstacle.half_extents)
+                corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1)
+                                    for sz in (-1, 1)]) * h + c
+                for a in range(8):
+                    for b in range(a + 1, 8):
+                        if np.sum(np.abs(corners[a] - corners[b]) > 1e-9) == 1:
+                            ax.plot(*zip(corners[a], corners[b]), color="gray", lw=0.6)
+
+    def close(self) -> None:
+        """Close the figure."""
+        if self.human:
+            self._plt.close(self.fig)
+
+
+def write_gif(frames: list[np.ndarray], path: str | Path, fps: int = 10) -> Path:
+    """Write RGB frames to an animated GIF (Pillow)."""
+    from PIL import Image
+
+    if not frames:
+        raise ValueError(f"write_gif({path}): no frames to write")
+    images = [Image.fromarray(f) for f in frames]
+    path = Path(path)
+    images[0].save(path, save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0)
+    return path

@@ -1,0 +1,344 @@
+"""Scenario configuration: frozen, validated dataclasses loaded from YAML.
+
+A :class:`Scenario` says everything an episode needs: the leader and its reference, the team
+(grouped by vehicle model), the formation, obstacles, ocean, the acoustic network, sensing,
+reward weights and episode length. Bundled scenarios live in ``auv_marl/configs/scenarios``
+(``configs/`` at the repository root links there); ``load_scenario`` accepts a bundled name,
+a path or a ``Scenario``.
+
+Sub-specifications that belong to another layer (``leader.reference``, ``formation``,
+``obstacles``, ``ocean.current``, a group's ``disturbance``, a channel's ``graph``/``delay``/
+``loss``) stay plain mappings here and are validated by that layer's builder when the
+scenario is loaded, so every error still names the file and key.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from auv_marl.config import ConfigError, from_mapping
+
+SCENARIO_DIR = Path(__file__).parent / "configs" / "scenarios"
+
+_DEFAULT_PREFIX = {
+    "kinematic_auv": "auv",
+    "double_integrator_auv": "auv",
+    "auv5": "auv",
+    "auv5_full": "auv",
+    "usv3": "usv",
+}
+
+
+@dataclass(frozen=True)
+class IntegratorSpec:
+    """Numerical integration of the continuous-time vehicle models."""
+
+    method: str = "rk4"  # "rk4" or "euler"
+    substeps: int = 1  # integration substeps per env step
+
+    def __post_init__(self) -> None:
+        if self.method not in ("rk4", "euler"):
+            raise ValueError(f"integrator.method: expected 'rk4' or 'euler', got {self.method!r}")
+        if self.substeps < 1:
+            raise ValueError(f"integrator.substeps: expected >= 1, got {self.substeps}")
+
+
+@dataclass(frozen=True)
+class VehicleGroupSpec:
+    """A group of followers sharing one vehicle model.
+
+    Initial states come from ``initial_states`` (one row per vehicle: the pose only, or the full
+    state) or are drawn uniformly per episode from ``[initial_low, initial_high]`` (pose only;
+    velocities start at ``initial_velocity`` or zero).
+    """
+
+    model: str
+    count: int
+    prefix: str = ""  # agent-name prefix ("" → "auv"/"usv" by model)
+    preset: str | None = None  # named parameter preset of the model
+    params: dict = field(default_factory=dict)  # overrides of preset parameters
+    uncertainty: float = 0.0  # multiplicative model uncertainty fraction, resampled per episode
+    initial_states: tuple[tuple[float, ...], ...] | None = None
+    initial_low: tuple[float, ...] | None = None
+    initial_high: tuple[float, ...] | None = None
+    initial_velocity: tuple[float, ...] | None = None
+    disturbance: dict | None = None  # ocean.make_disturbance spec (generalized, body frame)
+
+    def __post_init__(self) -> None:
+        if self.count < 1:
+            raise ValueError(f"count: expected >= 1, got {self.count}")
+        if not 0.0 <= self.uncertainty < 1.0:
+            raise ValueError(f"uncertainty: expected in [0, 1), got {self.uncertainty}")
+        if self.initial_states is not None and len(self.initial_states) != self.count:
+            raise ValueError(
+                f"initial_states: expected {self.count} rows (count), got {len(self.initial_states)}"
+            )
+        if self.initial_states is None and (self.initial_low is None or self.initial_high is None):
+            raise ValueError("give initial_states, or both initial_low and initial_high")
+
+    @property
+    def agent_prefix(self) -> str:
+        """Agent-name prefix for this group."""
+        return self.prefix or _DEFAULT_PREFIX.get(self.model, "agent")
+
+
+@dataclass(frozen=True)
+class LeaderSpec:
+    """The formation leader: a virtual point on the reference, or a scripted kinematic AUV.
+
+    A ``vehicle`` leader is a kinematic AUV (SPEC §1) starting at ``initial_pose``
+    ``[x, y, z, ψ]`` and steered onto the reference by a saturated proportional law with
+    feed-forward (speed bound ``max_speed`` per axis, yaw-rate bound ``max_yaw_rate``).
+    """
+
+    reference: dict
+    kind: str = "virtual"  # "virtual" or "vehicle"
+    initial_pose: tuple[float, float, float, float] | None = None
+    gain: float = 1.0  # [1/s] position gain of the scripted leader
+    max_speed: float = 2.0  # [m/s]
+    max_yaw_rate: float = 1.0  # [rad/s]
+    transmit_period_steps: int = 1  # the leader broadcasts every this many steps
+
+    def __post_init__(self) -> None:
+        if self.kind not in ("virtual", "vehicle"):
+            raise ValueError(f"kind: expected 'virtual' or 'vehicle', got {self.kind!r}")
+        if self.kind == "vehicle" and self.initial_pose is None:
+            raise ValueError("initial_pose: required for a 'vehicle' leader")
+        if self.transmit_period_steps < 1:
+            raise ValueError(f"transmit_period_steps: expected >= 1, got {self.transmit_period_steps}")
+
+
+@dataclass(frozen=True)
+class ChannelConfig:
+    """One broadcast channel of the acoustic network (see ``auv_marl.comm``)."""
+
+    name: str = "state"
+    graph: dict = field(default_factory=lambda: {"type": "complete"})
+    delay: dict = field(default_factory=lambda: {"type": "none"})
+    loss: dict = field(default_factory=lambda: {"type": "none"})
+    range_limit: float | None = None  # [m]; None = unlimited
+    max_age_steps: int | None = None  # messages delayed longer count as lost
+    cost_per_transmission: float = 0.0
+
+
+@dataclass(frozen=True)
+class CommSpec:
+    """The acoustic network: one or more channels (e.g. separate position and velocity)."""
+
+    channels: tuple[ChannelConfig, ...] = (ChannelConfig(),)
+
+    def __post_init__(self) -> None:
+        if not self.channels:
+            raise ValueError("channels: at least one channel is required")
+        names = [c.name for c in self.channels]
+        if len(set(names)) != len(names):
+            raise ValueError(f"channels: names must be unique, got {names}")
+
+
+@dataclass(frozen=True)
+class SensingSpec:
+    """Onboard sensing and observation scaling."""
+
+    range: float = 30.0  # [m] obstacle sensing range (SPEC §1: only obstacles within h count)
+    k_obstacles: int = 3  # obstacle slots in the observation
+    position_scale: float = 10.0  # [m] divides positions in the observation
+    velocity_scale: float = 2.0  # [m/s] divides velocities in the observation
+    age_scale: float = 50.0  # [steps] divides message ages in the observation
+    clip: float = 10.0  # observation components are clipped to [-clip, clip]
+
+    def __post_init__(self) -> None:
+        for name in ("range", "position_scale", "velocity_scale", "age_scale", "clip"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name}: expected > 0, got {getattr(self, name)}")
+        if self.k_obstacles < 0:
+            raise ValueError(f"k_obstacles: expected >= 0, got {self.k_obstacles}")
+
+
+@dataclass(frozen=True)
+class RewardWeights:
+    """Weights of the named reward terms (each term is ≤ 0; see FormationEnv)."""
+
+    formation: float = 1.0
+    obstacle: float = 1.0
+    collision: float = 10.0
+    comm: float = 0.05
+    effort: float = 0.01
+    formation_cap: float = 20.0  # [m] formation error is capped here in the reward
+    obstacle_margin: float = 2.0  # [m] proximity penalty starts at this clearance
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            if getattr(self, f.name) < 0:
+                raise ValueError(f"{f.name}: expected >= 0, got {getattr(self, f.name)}")
+
+
+@dataclass(frozen=True)
+class OceanSpec:
+    """Ocean current (world frame); per-vehicle disturbances are set per group."""
+
+    current: dict | None = None  # ocean.make_current spec; None = still water
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A complete, validated scenario."""
+
+    name: str
+    leader: LeaderSpec
+    team: tuple[VehicleGroupSpec, ...]
+    formation: dict
+    dt: float = 0.1  # [s] env step
+    max_steps: int = 500
+    description: str = ""
+    paper: str = ""  # SPEC section reproduced, e.g. "EMPC (SPEC §1), scenario A"
+    seed: int = 0  # default seed for the CLI
+    integrator: IntegratorSpec = IntegratorSpec()
+    obstacles: tuple[dict, ...] = ()
+    comm: CommSpec = CommSpec()
+    sensing: SensingSpec = SensingSpec()
+    reward: RewardWeights = RewardWeights()
+    ocean: OceanSpec = OceanSpec()
+    collision_radius: float = 1.0  # [m] R_o: inter-vehicle distances below it are collisions
+    vehicle_radius: float = 0.5  # [m] obstacle signed distances below it are collisions
+    terminate_on_collision: bool = True
+    baseline: dict = field(default_factory=dict)  # scenario-specific baseline settings
+
+    def __post_init__(self) -> None:
+        if not (self.dt > 0 and math.isfinite(self.dt)):
+            raise ValueError(f"dt: expected a finite number > 0, got {self.dt}")
+        if self.max_steps < 1:
+            raise ValueError(f"max_steps: expected >= 1, got {self.max_steps}")
+        if not self.team:
+            raise ValueError("team: at least one vehicle group is required")
+        if self.collision_radius < 0 or self.vehicle_radius < 0:
+            raise ValueError("collision_radius and vehicle_radius must be >= 0")
+
+    @property
+    def n_followers(self) -> int:
+        """Total number of followers (agents)."""
+        return sum(g.count for g in self.team)
+
+    @property
+    def agent_names(self) -> tuple[str, ...]:
+        """Agent names in node order: ``{prefix}_{k}`` with k = 1..N over all groups."""
+        names, k = [], 1
+        for group in self.team:
+            for _ in range(group.count):
+                names.append(f"{group.agent_prefix}_{k}")
+                k += 1
+        return tuple(names)
+
+
+def list_scenarios() -> list[str]:
+    """Names of the bundled scenarios, sorted."""
+    return sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))
+
+
+def _resolve_path(name_or_path: str | Path) -> Path:
+    path = Path(name_or_path)
+    if path.suffix in (".yaml", ".yml") and path.exists():
+        return path
+    bundled = SCENARIO_DIR / f"{name_or_path}.yaml"
+    if bundled.exists():
+        return bundled
+    raise ConfigError(
+        f"scenario {str(name_or_path)!r}: no such file, and not a bundled scenario "
+        f"(bundled: {', '.join(list_scenarios())})"
+    )
+
+
+def scenario_from_mapping(data: Any, source: str = "<mapping>") -> Scenario:
+    """Build and fully validate a scenario from a mapping; errors are prefixed by ``source``."""
+    try:
+        scenario = from_mapping(Scenario, data, "")
+    except ConfigError as error:
+        raise ConfigError(f"{source}: {error}") from error
+    validate_scenario(scenario, source)
+    return scenario
+
+
+def validate_scenario(scenario: Scenario, source: str = "<scenario>") -> None:
+    """Run every layer's builder on the scenario so that bad sub-specs fail at load time."""
+    from auv_marl.envs.build import build_core_spec
+
+    try:
+        build_core_spec(scenario)
+    except ConfigError as error:
+        raise ConfigError(f"{source}: {error}") from error
+    except (ValueError, KeyError, TypeError) as error:
+        raise ConfigError(f"{source}: {error}") from error
+
+
+def load_scenario(name_or_path: str | Path | Scenario, **overrides: Any) -> Scenario:
+    """Load a bundled scenario by name, a YAML file by path, or pass a Scenario through.
+
+    Args:
+        name_or_path: Bundled scenario name (see :func:`list_scenarios`), a ``.yaml`` path, or a
+            :class:`Scenario`.
+        **overrides: Top-level scenario fields to replace (e.g. ``max_steps=200``), plus
+            ``n_followers=N`` for single-group scenarios whose formation and initial states
+            are generated (``formation.type: ring`` and ``initial_low``/``initial_high``).
+
+    Returns:
+        The validated scenario.
+
+    Raises:
+        ConfigError: Naming the file and key of anything invalid.
+    """
+    if isinstance(name_or_path, Scenario):
+        scenario, source = name_or_path, f"scenario {name_or_path.name!r}"
+    else:
+        path = _resolve_path(name_or_path)
+        source = str(path)
+        with open(path, encoding="utf-8") as handle:
+            data = yaml.safe_load(handle)
+        if not isinstance(data, dict):
+            raise ConfigError(f"{source}: expected a mapping at the top level")
+        try:
+            scenario = from_mapping(Scenario, data, "")
+        except ConfigError as error:
+            raise ConfigError(f"{source}: {error}") from error
+    if overrides:
+        scenario = _apply_overrides(scenario, overrides, source)
+    validate_scenario(scenario, source)
+    return scenario
+
+
+def _apply_overrides(scenario: Scenario, overrides: dict[str, Any], source: str) -> Scenario:
+    overrides = dict(overrides)
+    n_followers = overrides.pop("n_followers", None)
+    valid = {f.name for f in dataclasses.fields(Scenario)}
+    unknown = sorted(set(overrides) - valid - {"n_followers"})
+    if unknown:
+        raise ConfigError(
+            f"{source}: override {unknown[0]!r} is not a scenario field "
+            f"(valid: n_followers, {', '.join(sorted(valid))})"
+        )
+    data = {f.name: getattr(scenario, f.name) for f in dataclasses.fields(Scenario)}
+    for key, value in overrides.items():
+        annotation_default = data[key]
+        if dataclasses.is_dataclass(annotation_default) and isinstance(value, dict):
+            value = from_mapping(type(annotation_default), value, key)
+        data[key] = value
+    if n_followers is not None:
+        if len(scenario.team) != 1:
+            raise ConfigError(f"{source}: n_followers override needs a single-group team")
+        group = scenario.team[0]
+        if group.initial_states is not None:
+            raise ConfigError(
+                f"{source}: n_followers override needs random initial states "
+                "(initial_low/initial_high), not fixed initial_states"
+            )
+        if scenario.formation.get("type") != "ring":
+            raise ConfigError(f"{source}: n_followers override needs formation.type 'ring'")
+        data["team"] = (dataclasses.replace(group, count=int(n_followers)),)
+    try:
+        return Scenario(**data)
+    except ValueError as error:
+        raise ConfigError(f"{source}: {error}") from error

@@ -1,0 +1,89 @@
+"""Parity of the batched JAX core with the numpy reference (same transition code)."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import auv_marl
+from auv_marl.comm import sample_channel_noise
+from auv_marl.envs import core
+from auv_marl.envs.vector import BatchedFormationEnv, _step_output, split_actions
+
+PARITY_STEPS = 500
+
+
+def _leaves(tree):
+    return [np.asarray(x, dtype=float) for x in jax.tree_util.tree_leaves(tree)]
+
+
+@pytest.mark.parametrize("scenario", ["drpsc_auv_usv", "lmi_spiral_delay"])
+def test_vmapped_jax_core_matches_numpy_for_500_steps(scenario):
+    """Two envs stepped by vmap(jit) stay within 1e-5 of the numpy core, given the same noise."""
+    with jax.enable_x64(True):
+        env = auv_marl.make_env(scenario)
+        env.reset(seed=3)
+        spec = env.spec_core
+        params = env.episode_params
+        rng = np.random.default_rng(7)
+        states_np = [env.core_state, env.core_state]
+        state_j = jax.tree_util.tree_map(lambda a, b: jnp.stack([jnp.asarray(a), jnp.asarray(b)]),
+                                         env.core_state, env.core_state)
+        step_j = jax.jit(jax.vmap(
+            lambda s, a, n: _step_output(spec, s, params, *split_actions(spec, a, jnp), n, jnp)
+        ))
+        worst = 0.0
+        for _ in range(PARITY_STEPS):
+            actions = rng.uniform(-1.2, 1.2, (2, spec.n_followers, spec.max_input_dim + 1))
+            noises = [
+                core.CoreNoise(tuple(sample_channel_noise(rng, spec.n_followers + 1)
+                                     for _ in spec.channels), rng.standard_normal(3))
+                for _ in range(2)
+            ]
+            for e in range(2):
+                controls, transmit = split_actions(spec, actions[e], np)
+                states_np[e] = core.transition(spec, states_np[e], params, controls, transmit,
+                                               noises[e], np)
+            noise_j = jax.tree_util.tree_map(lambda a, b: jnp.stack([a, b]), *noises)
+            state_j = step_j(state_j, jnp.asarray(actions), noise_j).state
+            for e in range(2):
+                mine = _leaves(jax.tree_util.tree_map(lambda x, e=e: x[e], state_j))
+                for a, b in zip(_leaves(states_np[e]), mine):
+                    worst = max(worst, float(np.max(np.abs(a - b), initial=0.0)))
+        assert worst < 1e-5, f"{scenario}: max |numpy − jax| over {PARITY_STEPS} steps = {worst}"
+        obs_np = core.observe(spec, states_np[0], np)
+        obs_j = np.asarray(core.observe(spec, jax.tree_util.tree_map(lambda x: x[0], state_j), jnp))
+        np.testing.assert_allclose(obs_np, obs_j, atol=1e-5)
+
+
+def test_jax_backend_env_reproduces_numpy_env_rollout():
+    """FormationEnv(backend='jax') under x64 follows the numpy env step by step."""
+    with jax.enable_x64(True):
+        envs = [auv_marl.make_env("training_small", backend=b) for b in ("numpy", "jax")]
+        obs = [e.reset(seed=11)[0] for e in envs]
+        rng = np.random.default_rng(5)
+        for _ in range(100):
+            actions = {a: rng.uniform(-1, 1, 5).astype(np.float32) for a in envs[0].agents}
+            out = [e.step(actions) for e in envs]
+            for a in actions:
+                np.testing.assert_allclose(out[0][0][a], out[1][0][a], atol=1e-5)
+                assert out[0][1][a] == pytest.approx(out[1][1][a], abs=1e-6)
+
+
+def test_batched_env_auto_resets_and_copies_differ():
+    env = BatchedFormationEnv("training_small", n_envs=4, seed=0, max_steps=5)
+    obs = np.asarray(env.reset())
+    assert obs.shape == (4, 3, env.obs_dim) and obs.dtype == np.float32
+    start = np.asarray(env.state.groups[0])
+    assert not np.allclose(start[0], start[1]), "copies must start from different random states"
+    actions = np.zeros((4, 3, env.action_dim), dtype=np.float32)
+    for k in range(5):
+        obs, reward, terminated, truncated, info = env.step(actions)
+    assert np.all(np.asarray(truncated)), "max_steps=5 must truncate every copy at step 5"
+    assert np.all(np.asarray(env.state.step) == 0), "truncated copies must auto-reset"
+    assert not np.allclose(np.asarray(env.state.groups[0]), start), "reset copies redraw states"
+    assert np.all(np.isfinite(np.asarray(info["final_observation"])))
+    with pytest.raises(ValueError, match="shape"):
+        env.step(np.zeros((4, 3, 2)))
+    with pytest.raises(ValueError, match="NaN"):
+        env.step(np.full((4, 3, env.action_dim), np.nan))
