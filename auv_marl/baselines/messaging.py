@@ -1,0 +1,126 @@
+"""Policy-side message channels: payloads other than the state, over the scenario's network.
+
+The env broadcasts each vehicle's *state* (10-vector). Some controllers also exchange other
+data — EMPC's assumed trajectories, DRPSC's leader estimates, a path parameter γ. Those must
+reach neighbours only through the communication layer, with the scenario's graph, delays,
+losses, range and age limits. :class:`PolicyChannel` gives a policy its own instance of a
+scenario channel (same :class:`~auv_marl.comm.ChannelSpec`, except the payload size), driven by
+the pure ``comm.channel_step`` with its own seeded RNG, and counts every transmission.
+
+Call ``reset(seed)`` at the policy's reset, then ``step(step_index, transmit, payloads,
+positions)`` exactly once per env step (consecutive step indices), then read
+``held(receiver)``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from typing import Any
+
+import numpy as np
+
+from auv_marl.comm import (
+    ChannelSpec,
+    ChannelState,
+    channel_step,
+    init_channel_state,
+    sample_channel_noise,
+)
+
+
+@dataclasses.dataclass(frozen=True)
+class HeldMessages:
+    """What one receiver holds on a policy channel.
+
+    Attributes:
+        senders: (k,) node ids it listens to (0 = leader).
+        payload: (k, d) last received payloads.
+        age_steps: (k,) steps since each was sent (0 where never received).
+        valid: (k,) bool, something was received from that sender.
+        weights: (k,) graph weights (b_i for the leader, a_ij otherwise).
+    """
+
+    senders: np.ndarray
+    payload: np.ndarray
+    age_steps: np.ndarray
+    valid: np.ndarray
+    weights: np.ndarray
+
+
+class PolicyChannel:
+    """A policy's own channel over a scenario channel's graph, delay and loss models.
+
+    Args:
+        env: The FormationEnv (its ``spec_core.channels`` provide the network).
+        payload_dim: Length of one message.
+        channel: Name of the scenario channel to copy (default: the first).
+        name: Name of this channel (for error messages and stats).
+    """
+
+    def __init__(self, env: Any, payload_dim: int, channel: str | None = None,
+                 name: str = "policy") -> None:
+        channels = {c.name: c for c in env.spec_core.channels}
+        if channel is None:
+            base = env.spec_core.channels[0]
+        elif channel in channels:
+            base = channels[channel]
+        else:
+            raise ValueError(
+                f"PolicyChannel {name!r}: scenario has no channel {channel!r} "
+                f"(channels: {', '.join(channels)})"
+            )
+        self.spec: ChannelSpec = dataclasses.replace(base, name=name, payload_dim=payload_dim)
+        self.dt = env.spec_core.dt
+        self.n_nodes = env.spec_core.n_followers + 1
+        self._rng = np.random.default_rng(0)
+        self.state: ChannelState = init_channel_state(self.spec, self.n_nodes, np, dt=self.dt)
+        self._step = -1
+
+    def reset(self, seed: int | None) -> None:
+        """Empty the channel and reseed its loss/delay randomness."""
+        self._rng = np.random.default_rng(None if seed is None else seed + 7919)
+        self.state = init_channel_state(self.spec, self.n_nodes, np, dt=self.dt)
+        self._step = -1
+
+    def step(self, step_index: int, transmit: np.ndarray, payloads: np.ndarray,
+             positions: np.ndarray) -> None:
+        """Advance one env step: nodes with ``transmit`` broadcast ``payloads``.
+
+        Args:
+            step_index: The env step k (must follow the previous call's by exactly one).
+            transmit: (N + 1,) bool over nodes (node 0 = leader).
+            payloads: (N + 1, payload_dim).
+            positions: (N + 1, 3) node positions (range limit, acoustic delay).
+        """
+        if step_index != self._step + 1:
+            raise ValueError(
+                f"PolicyChannel {self.spec.name!r}: step {step_index} after step {self._step}; "
+                "call step() once per env step with consecutive indices"
+            )
+        noise = sample_channel_noise(self._rng, self.n_nodes)
+        self.state = channel_step(self.spec, self.state, step_index, self.dt,
+                                  np.asarray(transmit, bool), np.asarray(payloads, float),
+                                  np.asarray(positions, float), noise, np)
+        self._step = step_index
+
+    def held(self, receiver_node: int) -> HeldMessages:
+        """Messages held by node ``receiver_node`` (follower i is node i + 1)."""
+        graph = self.spec.graph
+        senders = np.asarray(graph.in_neighbors(receiver_node), dtype=int)
+        sent = np.asarray(self.state.held_send_step[receiver_node, senders])
+        got = sent >= 0
+        i = receiver_node - 1
+        weights = np.array([graph.pinning[i] if j == 0 else graph.adjacency[i, j - 1]
+                            for j in senders])
+        return HeldMessages(
+            senders=senders,
+            payload=np.asarray(self.state.held_payload[receiver_node, senders]),
+            age_steps=np.where(got, self._step - sent, 0),
+            valid=got,
+            weights=weights,
+        )
+
+    @property
+    def transmissions(self) -> np.ndarray:
+        """(N + 1,) broadcasts per node so far."""
+        return np.asarray(self.state.transmissions)

@@ -1,0 +1,122 @@
+"""Environment step throughput, with references measured in the same process.
+
+Prints (median of REPEATS timed windows each):
+  1. single-env steps/s of FormationEnv (numpy and jax backends) on training_small and
+     stress_hetero_16, next to mpe2 simple_spread (N = 3), all with the same random-action loop
+     (``action_space(agent).sample()`` for every agent, then ``step``; reset when done);
+  2. batched JAX agent-steps/s of BatchedFormationEnv at N_ENVS envs next to a dynamics-only
+     jitted RK4 loop of the same vehicles (same count, same dt), i.e. the cost of the physics
+     alone.
+
+Usage: python bench/env_step.py [--seconds 1.0] [--repeats 5] [--n-envs 4096]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+
+import numpy as np
+
+
+def random_action_loop(env, seconds: float) -> float:
+    """Steps per second of a reset-when-done random-action loop."""
+    env.reset(seed=0)
+    for agent in env.possible_agents:
+        env.action_space(agent).seed(0)
+    steps, start = 0, time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        if not env.agents:
+            env.reset()
+        env.step({a: env.action_space(a).sample() for a in env.agents})
+        steps += 1
+    return steps / (time.perf_counter() - start)
+
+
+def median_rate(make, seconds: float, repeats: int) -> float:
+    env = make()
+    random_action_loop(env, 0.2)  # warm-up (and JIT compile for the jax backend)
+    return statistics.median(random_action_loop(env, seconds) for _ in range(repeats))
+
+
+def batched_rates(n_envs: int, seconds: float, repeats: int) -> tuple[float, float]:
+    import jax
+    import jax.numpy as jnp
+
+    from auv_marl.dynamics import integrate
+    from auv_marl.envs.vector import BatchedFormationEnv
+
+    env = BatchedFormationEnv("training_small", n_envs=n_envs, seed=0)
+    env.reset()
+    rng = np.random.default_rng(0)
+    actions = jnp.asarray(rng.uniform(-1, 1, (n_envs, env.n_agents, env.action_dim)),
+                          dtype=jnp.float32)
+    jax.block_until_ready(env.step(actions)[0])
+
+    def env_window() -> float:
+        calls, start = 0, time.perf_counter()
+        while time.perf_counter() - start < seconds:
+            obs = env.step(actions)[0]
+            calls += 1
+        jax.block_until_ready(obs)
+        return calls * n_envs * env.n_agents / (time.perf_counter() - start)
+
+    group = env.spec.groups[0]
+    model, params = group.model, group.params_nominal
+    n_vehicles = n_envs * env.n_agents
+    dt, substeps, method = env.spec.dt, env.spec.substeps, env.spec.method
+    limit = jnp.asarray(group.input_limit)
+
+    @jax.jit
+    def physics(x, tau):
+        dist = jnp.zeros((n_vehicles, model.disturbance_dim))
+        current = jnp.zeros((n_vehicles, 3))
+        return integrate(model.derivative, x, dt, substeps, method, jnp.clip(tau, -limit, limit),
+                         dist, current, params, jnp)
+
+    x = jnp.asarray(rng.normal(size=(n_vehicles, model.state_dim)))
+    tau = jnp.asarray(rng.uniform(-1, 1, (n_vehicles, model.input_dim))) * limit
+    jax.block_until_ready(physics(x, tau))
+
+    def physics_window() -> float:
+        nonlocal x
+        calls, start = 0, time.perf_counter()
+        while time.perf_counter() - start < seconds:
+            x = physics(x, tau)
+            calls += 1
+        jax.block_until_ready(x)
+        return calls * n_vehicles / (time.perf_counter() - start)
+
+    env_rate = statistics.median(env_window() for _ in range(repeats))
+    physics_rate = statistics.median(physics_window() for _ in range(repeats))
+    return env_rate, physics_rate
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seconds", type=float, default=1.0)
+    parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument("--n-envs", type=int, default=4096)
+    args = parser.parse_args()
+
+    import auv_marl
+    from mpe2 import simple_spread_v3
+
+    mpe = median_rate(lambda: simple_spread_v3.parallel_env(N=3, max_cycles=25), args.seconds,
+                      args.repeats)
+    print(f"mpe2 simple_spread N=3 (reference)           {mpe:10.0f} env-steps/s")
+    for scenario in ("training_small", "stress_hetero_16"):
+        for backend in ("numpy", "jax"):
+            rate = median_rate(lambda s=scenario, b=backend: auv_marl.make_env(s, backend=b),
+                               args.seconds, args.repeats)
+            print(f"FormationEnv {scenario:18s} {backend:5s}   {rate:10.0f} env-steps/s"
+                  f"   {rate / mpe:5.2f}x mpe2")
+    env_rate, physics_rate = batched_rates(args.n_envs, args.seconds, args.repeats)
+    print(f"BatchedFormationEnv training_small x{args.n_envs}  {env_rate:12.0f} agent-steps/s")
+    print(f"dynamics-only jitted RK4, same vehicles    {physics_rate:12.0f} vehicle-steps/s")
+    print(f"batched env / dynamics-only                {env_rate / physics_rate:12.1%}")
+
+
+if __name__ == "__main__":
+    main()
