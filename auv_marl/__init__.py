@@ -3,7 +3,8 @@
 Public API:
     ``list_scenarios()`` — bundled scenario names;
     ``make_env(name_or_path_or_Scenario, action_mode=..., render_mode=..., **overrides)`` and
-    its alias ``parallel_env`` — a PettingZoo ``ParallelEnv`` (:class:`~auv_marl.envs.FormationEnv`);
+    its alias ``parallel_env`` — a PettingZoo ``ParallelEnv``
+    (:class:`~auv_marl.envs.FormationEnv`);
     ``load_scenario`` — a validated :class:`~auv_marl.scenario.Scenario`;
     ``list_env_ids()`` — versioned ids (``auv_marl/Formation-v0``, one per scenario).
 """

@@ -2,19 +2,38 @@
 
 ``auv-marl scenarios`` lists the bundled scenarios; ``auv-marl rollout SCENARIO --policy P``
 runs one episode with a registered policy and prints the episode metrics (``--json`` for one
-JSON object, ``--plot`` for a trajectory/error figure, ``--video`` for an animated GIF).
+JSON object, ``--plot`` for a trajectory/error figure, ``--video`` for an animated GIF);
+``auv-marl reproduce PAPER`` runs a paper's reproduction and prints its tables.
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
+import importlib.util
 import json
 import math
 import sys
 import time
+from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+REPRODUCTIONS = {
+    "empc": "auv_marl.evaluation.reproduce_empc",
+    "lmi": "auv_marl.evaluation.reproduce_lmi",
+    "pt-adrc": "auv_marl.evaluation.reproduce_pt_adrc",
+    "drpsc": "auv_marl.evaluation.reproduce_drpsc",
+    "lyap-opt": "auv_marl.evaluation.reproduce_lyap_opt",
+}
+"""``auv-marl reproduce NAME`` → module with ``reproduce(quick, plots_dir, seed)`` and
+``format_report(result)``."""
+
+
+def available_reproductions() -> list[str]:
+    """Reproduction names whose module is installed."""
+    return [name for name, module in REPRODUCTIONS.items() if importlib.util.find_spec(module)]
 
 
 def _jsonable(value: Any) -> Any:
@@ -29,8 +48,14 @@ def _jsonable(value: Any) -> Any:
     return value
 
 
-def run_episode(env: Any, policy: Any, seed: int, steps: int | None = None,
-                frames: list | None = None, record: dict | None = None) -> dict[str, Any]:
+def run_episode(
+    env: Any,
+    policy: Any,
+    seed: int,
+    steps: int | None = None,
+    frames: list | None = None,
+    record: dict | None = None,
+) -> dict[str, Any]:
     """Run one episode of ``env`` under ``policy``; returns the episode metrics.
 
     Args:
@@ -40,6 +65,7 @@ def run_episode(env: Any, policy: Any, seed: int, steps: int | None = None,
         steps: Stop after this many steps (default: the scenario's max_steps).
         frames: If given, rgb frames are appended (env must have render_mode="rgb_array").
         record: If given, filled with per-step ``positions``, ``leader`` and ``max_error``.
+
     """
     env.reset(seed=seed)
     policy.reset(env, seed)
@@ -60,9 +86,11 @@ def run_episode(env: Any, policy: Any, seed: int, steps: int | None = None,
 
             record["positions"].append(core.positions(env.spec_core, state, np))
             record["leader"].append(np.asarray(state.leader[:3]))
-            record["max_error"].append(max(i["formation_error"] for i in infos.values())
-                                       if infos and "formation_error" in next(iter(infos.values()))
-                                       else float("nan"))
+            record["max_error"].append(
+                max(i["formation_error"] for i in infos.values())
+                if infos and "formation_error" in next(iter(infos.values()))
+                else float("nan")
+            )
             record["time"].append(state.step * env.scenario.dt)
     metrics = env.episode_metrics()
     metrics["wall_time_s"] = time.perf_counter() - start
@@ -101,10 +129,21 @@ def _plot(record: dict, scenario: str, path: str) -> None:
 
 def _print_metrics(metrics: dict[str, Any]) -> None:
     print(f"scenario {metrics['scenario']}  policy {metrics['policy']}")
-    for key in ("steps", "time_s", "formation_rmse", "final_formation_error",
-                "convergence_time_s", "min_clearance", "min_inter_vehicle_distance",
-                "collisions", "transmissions", "transmission_rate", "control_effort",
-                "saturated_fraction", "wall_time_s"):
+    for key in (
+        "steps",
+        "time_s",
+        "formation_rmse",
+        "final_formation_error",
+        "convergence_time_s",
+        "min_clearance",
+        "min_inter_vehicle_distance",
+        "collisions",
+        "transmissions",
+        "transmission_rate",
+        "control_effort",
+        "saturated_fraction",
+        "wall_time_s",
+    ):
         value = metrics[key]
         text = f"{value:.4g}" if isinstance(value, float) else str(value)
         print(f"  {key:28s} {text}")
@@ -130,7 +169,24 @@ def main(argv: list[str] | None = None) -> int:
     roll.add_argument("--plot", default=None, help="write a trajectory/error PNG here")
     roll.add_argument("--video", default=None, help="write an animated GIF here")
     roll.add_argument("--json", action="store_true", help="print one JSON object")
+    rep = sub.add_parser("reproduce", help="reproduce a paper's results and print its tables")
+    rep.add_argument("paper", choices=available_reproductions())
+    rep.add_argument("--json", action="store_true", help="print one JSON object")
+    rep.add_argument("--plots", default=None, help="write the paper's figures into this folder")
+    rep.add_argument("--quick", action="store_true", help="shortened runs (seconds)")
+    rep.add_argument("--seed", type=int, default=0)
     args = parser.parse_args(argv)
+
+    if args.command == "reproduce":
+        module = importlib.import_module(REPRODUCTIONS[args.paper])
+        if args.plots:
+            Path(args.plots).mkdir(parents=True, exist_ok=True)
+        result = module.reproduce(quick=args.quick, plots_dir=args.plots, seed=args.seed)
+        if args.json:
+            print(json.dumps(_jsonable(result), sort_keys=True))
+        else:
+            print(module.format_report(result))
+        return 0
 
     if args.command == "scenarios":
         for name in auv_marl.list_scenarios():

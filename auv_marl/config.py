@@ -46,7 +46,9 @@ def _convert(annotation: Any, value: Any, where: str) -> Any:
                 return _convert(option, value, where)
             except ConfigError as error:
                 errors.append(str(error))
-        raise ConfigError(errors[0] if len(errors) == 1 else f"{where}: no option matched: {errors}")
+        raise ConfigError(
+            errors[0] if len(errors) == 1 else f"{where}: no option matched: {errors}"
+        )
     if dataclasses.is_dataclass(annotation):
         return from_mapping(annotation, value, where)
     if origin is tuple:
@@ -94,6 +96,7 @@ def from_mapping(cls: type[T], data: Any, where: str = "") -> T:
     Raises:
         ConfigError: On unknown keys, missing required keys, wrong types, or when the
             dataclass's own validation (``__post_init__``) rejects a value.
+
     """
     if isinstance(data, cls):
         return data

@@ -22,7 +22,7 @@ FORMATION_ID = f"auv_marl/Formation-v{ENV_VERSION}"
 
 
 def scenario_env_id(name: str) -> str:
-    """The versioned id of a bundled scenario, e.g. ``auv_marl/EmpcObstacles-v0``."""
+    """Return the versioned id of a bundled scenario, e.g. ``auv_marl/EmpcObstacles-v0``."""
     camel = "".join(part.capitalize() for part in name.split("_"))
     return f"auv_marl/{camel}-v{ENV_VERSION}"
 
@@ -58,6 +58,7 @@ def make_env(
         base_controller: Policy used in trigger mode; default the built-in ``formation_pd``.
         backend: ``"numpy"`` (reference) or ``"jax"`` (jitted core).
         **overrides: Scenario field overrides, e.g. ``max_steps=100``, ``n_followers=8``.
+
     """
     from auv_marl.envs import FormationEnv
 
@@ -76,8 +77,14 @@ def make_env(
         from auv_marl.baselines import make_policy
 
         base_controller = make_policy("formation_pd")
-    return FormationEnv(target, action_mode=action_mode, render_mode=render_mode,
-                        base_controller=base_controller, backend=backend, **overrides)
+    return FormationEnv(
+        target,
+        action_mode=action_mode,
+        render_mode=render_mode,
+        base_controller=base_controller,
+        backend=backend,
+        **overrides,
+    )
 
 
 parallel_env = make_env

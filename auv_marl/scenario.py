@@ -77,7 +77,8 @@ class VehicleGroupSpec:
             raise ValueError(f"uncertainty: expected in [0, 1), got {self.uncertainty}")
         if self.initial_states is not None and len(self.initial_states) != self.count:
             raise ValueError(
-                f"initial_states: expected {self.count} rows (count), got {len(self.initial_states)}"
+                f"initial_states: expected {self.count} rows (count), "
+                f"got {len(self.initial_states)}"
             )
         if self.initial_states is None and (self.initial_low is None or self.initial_high is None):
             raise ValueError("give initial_states, or both initial_low and initial_high")
@@ -111,7 +112,9 @@ class LeaderSpec:
         if self.kind == "vehicle" and self.initial_pose is None:
             raise ValueError("initial_pose: required for a 'vehicle' leader")
         if self.transmit_period_steps < 1:
-            raise ValueError(f"transmit_period_steps: expected >= 1, got {self.transmit_period_steps}")
+            raise ValueError(
+                f"transmit_period_steps: expected >= 1, got {self.transmit_period_steps}"
+            )
 
 
 @dataclass(frozen=True)
@@ -290,6 +293,7 @@ def load_scenario(name_or_path: str | Path | Scenario, **overrides: Any) -> Scen
 
     Raises:
         ConfigError: Naming the file and key of anything invalid.
+
     """
     if isinstance(name_or_path, Scenario):
         scenario, source = name_or_path, f"scenario {name_or_path.name!r}"

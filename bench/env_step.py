@@ -50,8 +50,9 @@ def batched_rates(n_envs: int, seconds: float, repeats: int) -> tuple[float, flo
     env = BatchedFormationEnv("training_small", n_envs=n_envs, seed=0)
     env.reset()
     rng = np.random.default_rng(0)
-    actions = jnp.asarray(rng.uniform(-1, 1, (n_envs, env.n_agents, env.action_dim)),
-                          dtype=jnp.float32)
+    actions = jnp.asarray(
+        rng.uniform(-1, 1, (n_envs, env.n_agents, env.action_dim)), dtype=jnp.float32
+    )
     jax.block_until_ready(env.step(actions)[0])
 
     def env_window() -> float:
@@ -72,8 +73,18 @@ def batched_rates(n_envs: int, seconds: float, repeats: int) -> tuple[float, flo
     def physics(x, tau):
         dist = jnp.zeros((n_vehicles, model.disturbance_dim))
         current = jnp.zeros((n_vehicles, 3))
-        return integrate(model.derivative, x, dt, substeps, method, jnp.clip(tau, -limit, limit),
-                         dist, current, params, jnp)
+        return integrate(
+            model.derivative,
+            x,
+            dt,
+            substeps,
+            method,
+            jnp.clip(tau, -limit, limit),
+            dist,
+            current,
+            params,
+            jnp,
+        )
 
     x = jnp.asarray(rng.normal(size=(n_vehicles, model.state_dim)))
     tau = jnp.asarray(rng.uniform(-1, 1, (n_vehicles, model.input_dim))) * limit
@@ -100,18 +111,25 @@ def main() -> None:
     parser.add_argument("--n-envs", type=int, default=4096)
     args = parser.parse_args()
 
-    import auv_marl
     from mpe2 import simple_spread_v3
 
-    mpe = median_rate(lambda: simple_spread_v3.parallel_env(N=3, max_cycles=25), args.seconds,
-                      args.repeats)
+    import auv_marl
+
+    mpe = median_rate(
+        lambda: simple_spread_v3.parallel_env(N=3, max_cycles=25), args.seconds, args.repeats
+    )
     print(f"mpe2 simple_spread N=3 (reference)           {mpe:10.0f} env-steps/s")
     for scenario in ("training_small", "stress_hetero_16"):
         for backend in ("numpy", "jax"):
-            rate = median_rate(lambda s=scenario, b=backend: auv_marl.make_env(s, backend=b),
-                               args.seconds, args.repeats)
-            print(f"FormationEnv {scenario:18s} {backend:5s}   {rate:10.0f} env-steps/s"
-                  f"   {rate / mpe:5.2f}x mpe2")
+            rate = median_rate(
+                lambda s=scenario, b=backend: auv_marl.make_env(s, backend=b),
+                args.seconds,
+                args.repeats,
+            )
+            print(
+                f"FormationEnv {scenario:18s} {backend:5s}   {rate:10.0f} env-steps/s"
+                f"   {rate / mpe:5.2f}x mpe2"
+            )
     env_rate, physics_rate = batched_rates(args.n_envs, args.seconds, args.repeats)
     print(f"BatchedFormationEnv training_small x{args.n_envs}  {env_rate:12.0f} agent-steps/s")
     print(f"dynamics-only jitted RK4, same vehicles    {physics_rate:12.0f} vehicle-steps/s")

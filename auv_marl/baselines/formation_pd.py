@@ -39,9 +39,15 @@ class FormationPD:
 
     name = "formation_pd"
 
-    def __init__(self, k_p: float | None = None, k_d: float | None = None,
-                 lookahead_s: float = 2.0, max_surge: float = 2.0, max_pitch: float = 0.6,
-                 transmit_period: int = 1) -> None:
+    def __init__(
+        self,
+        k_p: float | None = None,
+        k_d: float | None = None,
+        lookahead_s: float = 2.0,
+        max_surge: float = 2.0,
+        max_pitch: float = 0.6,
+        transmit_period: int = 1,
+    ) -> None:
         if transmit_period < 1:
             raise ValueError(f"transmit_period: expected >= 1, got {transmit_period}")
         self.k_p, self.k_d = k_p, k_d
@@ -101,13 +107,13 @@ class FormationPD:
         dist = np.zeros((1, model.disturbance_dim))
         still = np.zeros((1, 3))
         zero = np.zeros((1, model.input_dim))
-        free = model.derivative(x, zero, dist, still, group.params_nominal, np)[0, model.eta_dim:]
+        free = model.derivative(x, zero, dist, still, group.params_nominal, np)[0, model.eta_dim :]
         columns = []
         for k in range(model.input_dim):
             unit = np.zeros((1, model.input_dim))
             unit[0, k] = 1.0
             nu_dot = model.derivative(x, unit, dist, still, group.params_nominal, np)[0]
-            columns.append(nu_dot[model.eta_dim:] - free)
+            columns.append(nu_dot[model.eta_dim :] - free)
         return free, np.stack(columns, axis=-1)
 
     def _fully_actuated(self, view: Any, group: Any) -> np.ndarray:
@@ -128,8 +134,9 @@ class FormationPD:
             nu_dot_d = np.array([body[0], body[1], yaw_acc])
         else:
             theta, q = state[3], state[8]
-            nu_dot_d = np.array([body[0], body[1], body[2], -k_p * 2 * theta - k_d * 2 * q,
-                                 yaw_acc])
+            nu_dot_d = np.array(
+                [body[0], body[1], body[2], -k_p * 2 * theta - k_d * 2 * q, yaw_acc]
+            )
         free, b_matrix = self._affine(group, state)
         tau, *_ = np.linalg.lstsq(b_matrix, nu_dot_d - free, rcond=None)
         return tau
@@ -139,8 +146,12 @@ class FormationPD:
         model = group.model
         x = view.state[None, :]
         rates = model.derivative(
-            x, view.applied[None, :], np.zeros((1, model.disturbance_dim)), np.zeros((1, 3)),
-            group.params_nominal, np,
+            x,
+            view.applied[None, :],
+            np.zeros((1, model.disturbance_dim)),
+            np.zeros((1, 3)),
+            group.params_nominal,
+            np,
         )[0, : model.eta_dim]
         if model.name == "usv3":
             return np.array([rates[0], rates[1], 0.0, 0.0, rates[2]])
@@ -152,15 +163,18 @@ class FormationPD:
         delta = carrot - view.position
         horizontal = float(np.hypot(delta[0], delta[1]))
         psi_d = float(np.arctan2(delta[1], delta[0])) if horizontal > 1e-6 else view.leader_heading
-        theta_d = float(np.clip(np.arctan2(-delta[2], max(horizontal, 1e-6)),
-                                -self.max_pitch, self.max_pitch))
+        theta_d = float(
+            np.clip(np.arctan2(-delta[2], max(horizontal, 1e-6)), -self.max_pitch, self.max_pitch)
+        )
         u_d = float(np.clip(np.linalg.norm(delta) / self.lookahead_s, 0.0, self.max_surge))
         u, theta, q, r = state[5], state[3], state[8], state[9]
-        nu_dot_d = np.array([
-            1.0 * (u_d - u),
-            2.0 * (theta_d - theta) - 3.0 * q,
-            2.0 * _wrap(psi_d - view.heading) - 3.0 * r,
-        ])
+        nu_dot_d = np.array(
+            [
+                1.0 * (u_d - u),
+                2.0 * (theta_d - theta) - 3.0 * q,
+                2.0 * _wrap(psi_d - view.heading) - 3.0 * r,
+            ]
+        )
         free, b_matrix = self._affine(group, state)
         rows = list(UNDERACTUATED_ROWS)
         tau, *_ = np.linalg.lstsq(b_matrix[rows], nu_dot_d - free[rows], rcond=None)

@@ -38,6 +38,7 @@ class HeldMessages:
         age_steps: (k,) steps since each was sent (0 where never received).
         valid: (k,) bool, something was received from that sender.
         weights: (k,) graph weights (b_i for the leader, a_ij otherwise).
+
     """
 
     senders: np.ndarray
@@ -55,10 +56,12 @@ class PolicyChannel:
         payload_dim: Length of one message.
         channel: Name of the scenario channel to copy (default: the first).
         name: Name of this channel (for error messages and stats).
+
     """
 
-    def __init__(self, env: Any, payload_dim: int, channel: str | None = None,
-                 name: str = "policy") -> None:
+    def __init__(
+        self, env: Any, payload_dim: int, channel: str | None = None, name: str = "policy"
+    ) -> None:
         channels = {c.name: c for c in env.spec_core.channels}
         if channel is None:
             base = env.spec_core.channels[0]
@@ -82,8 +85,9 @@ class PolicyChannel:
         self.state = init_channel_state(self.spec, self.n_nodes, np, dt=self.dt)
         self._step = -1
 
-    def step(self, step_index: int, transmit: np.ndarray, payloads: np.ndarray,
-             positions: np.ndarray) -> None:
+    def step(
+        self, step_index: int, transmit: np.ndarray, payloads: np.ndarray, positions: np.ndarray
+    ) -> None:
         """Advance one env step: nodes with ``transmit`` broadcast ``payloads``.
 
         Args:
@@ -91,6 +95,7 @@ class PolicyChannel:
             transmit: (N + 1,) bool over nodes (node 0 = leader).
             payloads: (N + 1, payload_dim).
             positions: (N + 1, 3) node positions (range limit, acoustic delay).
+
         """
         if step_index != self._step + 1:
             raise ValueError(
@@ -98,9 +103,17 @@ class PolicyChannel:
                 "call step() once per env step with consecutive indices"
             )
         noise = sample_channel_noise(self._rng, self.n_nodes)
-        self.state = channel_step(self.spec, self.state, step_index, self.dt,
-                                  np.asarray(transmit, bool), np.asarray(payloads, float),
-                                  np.asarray(positions, float), noise, np)
+        self.state = channel_step(
+            self.spec,
+            self.state,
+            step_index,
+            self.dt,
+            np.asarray(transmit, bool),
+            np.asarray(payloads, float),
+            np.asarray(positions, float),
+            noise,
+            np,
+        )
         self._step = step_index
 
     def held(self, receiver_node: int) -> HeldMessages:
@@ -110,8 +123,9 @@ class PolicyChannel:
         sent = np.asarray(self.state.held_send_step[receiver_node, senders])
         got = sent >= 0
         i = receiver_node - 1
-        weights = np.array([graph.pinning[i] if j == 0 else graph.adjacency[i, j - 1]
-                            for j in senders])
+        weights = np.array(
+            [graph.pinning[i] if j == 0 else graph.adjacency[i, j - 1] for j in senders]
+        )
         return HeldMessages(
             senders=senders,
             payload=np.asarray(self.state.held_payload[receiver_node, senders]),

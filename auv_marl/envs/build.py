@@ -28,7 +28,7 @@ from auv_marl.comm import (
 )
 from auv_marl.config import ConfigError
 from auv_marl.dynamics import get_model
-from auv_marl.scenario import LeaderSpec, Scenario, SensingSpec, RewardWeights
+from auv_marl.scenario import LeaderSpec, RewardWeights, Scenario, SensingSpec
 from auv_marl.world import (
     LengthAzimuthFormation,
     ObstacleField,
@@ -124,7 +124,12 @@ class CoreSpec:
         from auv_marl.envs.core import NEIGHBOR_FEATURES, OBSTACLE_FEATURES
 
         return (
-            len(MODEL_ORDER) + 3 + 2 + 5 + 3 + 1
+            len(MODEL_ORDER)
+            + 3
+            + 2
+            + 5
+            + 3
+            + 1
             + self.n_neighbor_slots * NEIGHBOR_FEATURES
             + self.sensing.k_obstacles * OBSTACLE_FEATURES
             + 1
@@ -236,6 +241,7 @@ def build_core_spec(scenario: Scenario) -> CoreSpec:
 
     Raises:
         ConfigError: Naming the key of any invalid sub-specification.
+
     """
     n = scenario.n_followers
     names = scenario.agent_names
@@ -251,10 +257,12 @@ def build_core_spec(scenario: Scenario) -> CoreSpec:
         if gspec.initial_states is not None:
             rows = np.asarray(gspec.initial_states, float)
             if rows.shape[1] == model.eta_dim and model.eta_dim != model.state_dim:
-                velocity = np.asarray(gspec.initial_velocity or [0.0] * (model.state_dim -
-                                      model.eta_dim), float)
-                rows = np.concatenate([rows, np.broadcast_to(velocity, (len(rows), len(velocity)))],
-                                      axis=1)
+                velocity = np.asarray(
+                    gspec.initial_velocity or [0.0] * (model.state_dim - model.eta_dim), float
+                )
+                rows = np.concatenate(
+                    [rows, np.broadcast_to(velocity, (len(rows), len(velocity)))], axis=1
+                )
             if rows.shape[1] != model.state_dim:
                 raise ConfigError(
                     f"{where}.initial_states: rows have {rows.shape[1]} values, expected "
@@ -293,12 +301,19 @@ def build_core_spec(scenario: Scenario) -> CoreSpec:
                 )
         groups.append(
             GroupSpec(
-                model=model, params_nominal=params, count=gspec.count, start=start,
-                agent_names=names[start:start + gspec.count],
+                model=model,
+                params_nominal=params,
+                count=gspec.count,
+                start=start,
+                agent_names=names[start : start + gspec.count],
                 input_limit=np.asarray(model.input_limit(params), float),
-                pose5_index=POSE5_INDEX[model.name], disturbance=disturbance,
-                uncertainty=gspec.uncertainty, initial_states=init, initial_low=low,
-                initial_high=high, initial_velocity=velocity,
+                pose5_index=POSE5_INDEX[model.name],
+                disturbance=disturbance,
+                uncertainty=gspec.uncertainty,
+                initial_states=init,
+                initial_low=low,
+                initial_high=high,
+                initial_velocity=velocity,
             )
         )
         start += gspec.count
@@ -310,7 +325,8 @@ def build_core_spec(scenario: Scenario) -> CoreSpec:
     leader_model = get_model("kinematic_auv")
     leader_params = dataclasses.replace(
         leader_model.default_params(None),
-        max_linear_speed=scenario.leader.max_speed, max_yaw_rate=scenario.leader.max_yaw_rate,
+        max_linear_speed=scenario.leader.max_speed,
+        max_yaw_rate=scenario.leader.max_yaw_rate,
     )
     ref0 = reference.sample(0.0, np)
     if scenario.leader.kind == "vehicle":
@@ -318,17 +334,22 @@ def build_core_spec(scenario: Scenario) -> CoreSpec:
         initial_leader = np.concatenate([pose, np.zeros(4)])
     else:
         initial_leader = np.concatenate(
-            [np.asarray(ref0.position, float), [float(ref0.heading)],
-             np.asarray(ref0.velocity, float), [float(ref0.yaw_rate)]]
+            [
+                np.asarray(ref0.position, float),
+                [float(ref0.heading)],
+                np.asarray(ref0.velocity, float),
+                [float(ref0.yaw_rate)],
+            ]
         )
 
     try:
         formation = make_formation(scenario.formation, n)
     except ValueError as error:
         raise ConfigError(f"formation: {error}") from error
-    rotates = isinstance(formation, LengthAzimuthFormation) or getattr(
-        formation, "frame", "world"
-    ) == "leader"
+    rotates = (
+        isinstance(formation, LengthAzimuthFormation)
+        or getattr(formation, "frame", "world") == "leader"
+    )
 
     try:
         obstacles = make_obstacles(list(scenario.obstacles))
@@ -353,7 +374,11 @@ def build_core_spec(scenario: Scenario) -> CoreSpec:
         loss = _construct(LOSSES, cconf.loss, f"{where}.loss")
         try:
             channel = ChannelSpec(
-                name=cconf.name, graph=graph, payload_dim=MESSAGE_DIM, delay=delay, loss=loss,
+                name=cconf.name,
+                graph=graph,
+                payload_dim=MESSAGE_DIM,
+                delay=delay,
+                loss=loss,
                 range_limit=math.inf if cconf.range_limit is None else cconf.range_limit,
                 max_age_steps=cconf.max_age_steps,
                 cost_per_transmission=cconf.cost_per_transmission,
@@ -377,27 +402,48 @@ def build_core_spec(scenario: Scenario) -> CoreSpec:
             weight[i, slot] = graph0.adjacency[i, j - 1]
     onehot = np.zeros((n, len(MODEL_ORDER)))
     for g in groups:
-        onehot[g.start:g.start + g.count, MODEL_ORDER.index(g.model.name)] = 1.0
+        onehot[g.start : g.start + g.count, MODEL_ORDER.index(g.model.name)] = 1.0
     vertical = np.ones((n, 3))
     for g in groups:
         if POSE5_INDEX[g.model.name][2] is None:
-            vertical[g.start:g.start + g.count, 2] = 0.0
+            vertical[g.start : g.start + g.count, 2] = 0.0
     self_mask = np.eye(n, dtype=bool)
     with_leader = np.concatenate([self_mask, np.zeros((n, 1), dtype=bool)], axis=1)
 
     return CoreSpec(
-        scenario=scenario, dt=scenario.dt, substeps=scenario.integrator.substeps,
-        method=scenario.integrator.method, groups=tuple(groups), n_followers=n,
-        agent_names=names, leader=scenario.leader, leader_kind=scenario.leader.kind,
-        leader_model=leader_model, leader_params=leader_params, initial_leader=initial_leader,
-        reference=reference, formation=formation, formation_rotates=bool(rotates),
-        obstacles=obstacles, current_model=current_model, initial_current=current0,
+        scenario=scenario,
+        dt=scenario.dt,
+        substeps=scenario.integrator.substeps,
+        method=scenario.integrator.method,
+        groups=tuple(groups),
+        n_followers=n,
+        agent_names=names,
+        leader=scenario.leader,
+        leader_kind=scenario.leader.kind,
+        leader_model=leader_model,
+        leader_params=leader_params,
+        initial_leader=initial_leader,
+        reference=reference,
+        formation=formation,
+        formation_rotates=bool(rotates),
+        obstacles=obstacles,
+        current_model=current_model,
+        initial_current=current0,
         channels=tuple(channels),
         cost_per_transmission=float(sum(c.cost_per_transmission for c in channels)),
-        pinned=graph0.pinning > 0, neighbor_index_recv=recv, neighbor_index_send=send,
-        neighbor_follower_index=fidx, neighbor_mask=mask, neighbor_weight=weight,
-        model_onehot=onehot, vertical_weight=vertical, self_mask=self_mask, self_mask_with_leader=with_leader,
-        sensing=scenario.sensing, reward=scenario.reward,
-        vehicle_radius=scenario.vehicle_radius, collision_radius=scenario.collision_radius,
+        pinned=graph0.pinning > 0,
+        neighbor_index_recv=recv,
+        neighbor_index_send=send,
+        neighbor_follower_index=fidx,
+        neighbor_mask=mask,
+        neighbor_weight=weight,
+        model_onehot=onehot,
+        vertical_weight=vertical,
+        self_mask=self_mask,
+        self_mask_with_leader=with_leader,
+        sensing=scenario.sensing,
+        reward=scenario.reward,
+        vehicle_radius=scenario.vehicle_radius,
+        collision_radius=scenario.collision_radius,
         max_input_dim=max(g.model.input_dim for g in groups),
     )

@@ -11,12 +11,14 @@ Node indexing: node 0 is the leader, node ``i + 1`` is follower ``i`` (agent ord
 pitch, z = 0 for surface vessels).
 
 Timing of one step ``k → k + 1`` (dt seconds):
-1. each node's message is its state at ``k``; nodes that transmit put it on the network, which
-   delivers after the link delay (delay 0: visible in the observation at ``k + 1``);
-2. controls are saturated to the vehicle's input limits, then the vehicles are integrated over
-   dt with the disturbance and current held constant during the step (zero-order hold);
-3. the leader moves (virtual: exactly on the reference at ``t_{k+1}``; vehicle: a kinematic AUV
-   steered onto the reference), and the Gauss–Markov current (if any) takes one exact step.
+1. controls are saturated to the vehicle's input limits, then the vehicles are integrated over
+   dt with the disturbance and current held constant during the step (zero-order hold); the
+   leader moves (virtual: exactly on the reference at ``t_{k+1}``; vehicle: a kinematic AUV
+   steered onto the reference); the Gauss–Markov current (if any) takes one exact step;
+2. each node that transmits (the transmit decision taken at ``k``) broadcasts its state at
+   ``k + 1``, with send step ``k + 1``; the network delivers it after the link delay ``d``, so
+   it is in the observation at ``k + 1 + d`` with age ``d`` (delay 0: seen at once, age 0, as
+   in the papers' delay-free case).
 """
 
 from __future__ import annotations
@@ -40,13 +42,15 @@ class CoreState(NamedTuple):
 
     Attributes:
         step: () int, steps taken so far (t = step · dt).
-        leader: (8,) [x, y, z, ψ, ẋ, ẏ, ż, ψ̇] leader pose and world-frame rates [m, rad, m/s, rad/s].
+        leader: (8,) [x, y, z, ψ, ẋ, ẏ, ż, ψ̇] leader pose and world-frame rates
+            [m, rad, m/s, rad/s].
         groups: one (n_g, state_dim_g) array per vehicle group (η then ν, model order).
         applied: one (n_g, input_dim_g) array per group: the inputs applied in the last step
             (after saturation) [N, N·m or m/s, rad/s, m/s² depending on the model].
         channels: one ``ChannelState`` per network channel.
         current: (3,) world-frame water velocity [m/s].
         last_transmit: (N,) int, step of each follower's last transmission (NEVER if none).
+
     """
 
     step: Any
@@ -129,8 +133,12 @@ def leader_step(spec: CoreSpec, leader, t_next, xp):
     ref = spec.reference.sample(t_next, xp)
     if spec.leader_kind == "virtual":
         return xp.concatenate(
-            [ref.position, xp.reshape(ref.heading, (1,)), ref.velocity,
-             xp.reshape(ref.yaw_rate, (1,))]
+            [
+                ref.position,
+                xp.reshape(ref.heading, (1,)),
+                ref.velocity,
+                xp.reshape(ref.yaw_rate, (1,)),
+            ]
         )
     lead = spec.leader
     ref_now = spec.reference.sample(t_next - spec.dt, xp)
@@ -143,7 +151,8 @@ def leader_step(spec: CoreSpec, leader, t_next, xp):
     body = xp.clip(body, -lead.max_speed, lead.max_speed)
     yaw_rate = xp.clip(
         ref_now.yaw_rate + lead.gain * _wrap(ref_now.heading - psi, xp),
-        -lead.max_yaw_rate, lead.max_yaw_rate,
+        -lead.max_yaw_rate,
+        lead.max_yaw_rate,
     )
     tau = xp.reshape(xp.concatenate([body, xp.reshape(yaw_rate, (1,))]), (1, 4))
     model = spec.leader_model
@@ -151,15 +160,24 @@ def leader_step(spec: CoreSpec, leader, t_next, xp):
     still = xp.zeros((1, 3), dtype=tau.dtype)
     pose = xp.reshape(leader[:4], (1, 4))
     new_pose = integrate(
-        model.derivative, pose, spec.dt, spec.substeps, spec.method,
-        tau, zeros, still, spec.leader_params, xp,
+        model.derivative,
+        pose,
+        spec.dt,
+        spec.substeps,
+        spec.method,
+        tau,
+        zeros,
+        still,
+        spec.leader_params,
+        xp,
     )
     world_velocity = model.world_velocity(new_pose, tau, still, xp)[0]
     return xp.concatenate([new_pose[0], world_velocity, xp.reshape(yaw_rate, (1,))])
 
 
-def transition(spec: CoreSpec, state: CoreState, params: tuple, controls: tuple, transmit,
-               noise: CoreNoise, xp) -> CoreState:
+def transition(
+    spec: CoreSpec, state: CoreState, params: tuple, controls: tuple, transmit, noise: CoreNoise, xp
+) -> CoreState:
     """One step of the whole system (see the module docstring for the timing).
 
     Args:
@@ -173,21 +191,10 @@ def transition(spec: CoreSpec, state: CoreState, params: tuple, controls: tuple,
 
     Returns:
         The state at step k + 1.
+
     """
     step = state.step
     t = step * spec.dt
-    messages = xp.concatenate(
-        [xp.reshape(leader_message(state, xp), (1, MESSAGE_DIM)), group_messages(spec, state, xp)]
-    )
-    node_positions = messages[:, :3]
-    leader_sends = (step % spec.leader.transmit_period_steps) == 0
-    node_transmit = xp.concatenate([xp.reshape(leader_sends, (1,)), transmit])
-    channels = tuple(
-        channel_step(ch, ch_state, step, spec.dt, node_transmit, messages, node_positions,
-                     ch_noise, xp)
-        for ch, ch_state, ch_noise in zip(spec.channels, state.channels, noise.channels)
-    )
-
     new_groups, new_applied = [], []
     for group, x, p, u in zip(spec.groups, state.groups, params, controls):
         limit = xp.asarray(group.input_limit)
@@ -199,8 +206,18 @@ def transition(spec: CoreSpec, state: CoreState, params: tuple, controls: tuple,
                 group.disturbance.value(t, xp), (group.count, group.model.disturbance_dim)
             )
         current = xp.broadcast_to(state.current, (group.count, 3))
-        new_x = integrate(group.model.derivative, x, spec.dt, spec.substeps, spec.method,
-                          applied, dist, current, p, xp)
+        new_x = integrate(
+            group.model.derivative,
+            x,
+            spec.dt,
+            spec.substeps,
+            spec.method,
+            applied,
+            dist,
+            current,
+            p,
+            xp,
+        )
         new_groups.append(new_x)
         new_applied.append(applied)
 
@@ -208,16 +225,27 @@ def transition(spec: CoreSpec, state: CoreState, params: tuple, controls: tuple,
     if spec.current_model is not None and hasattr(spec.current_model, "step"):
         current = spec.current_model.step(current, spec.dt, noise.current, xp)
 
-    last_transmit = xp.where(transmit, step, state.last_transmit)
-    return CoreState(
+    moved = CoreState(
         step=step + 1,
         leader=leader_step(spec, state.leader, (step + 1) * spec.dt, xp),
         groups=tuple(new_groups),
         applied=tuple(new_applied),
-        channels=channels,
+        channels=state.channels,
         current=current,
-        last_transmit=last_transmit,
+        last_transmit=xp.where(transmit, step + 1, state.last_transmit),
     )
+    messages = xp.concatenate(
+        [xp.reshape(leader_message(moved, xp), (1, MESSAGE_DIM)), group_messages(spec, moved, xp)]
+    )
+    leader_sends = ((step + 1) % spec.leader.transmit_period_steps) == 0
+    node_transmit = xp.concatenate([xp.reshape(leader_sends, (1,)), transmit])
+    channels = tuple(
+        channel_step(
+            ch, ch_state, step + 1, spec.dt, node_transmit, messages, messages[:, :3], ch_noise, xp
+        )
+        for ch, ch_state, ch_noise in zip(spec.channels, state.channels, noise.channels)
+    )
+    return moved._replace(channels=channels)
 
 
 def _rotate_to_body(vectors, psi, xp):
@@ -271,8 +299,11 @@ def neighbor_messages(spec: CoreSpec, state: CoreState, xp):
 
 
 def leader_estimate(spec: CoreSpec, state: CoreState, xp, base=None) -> LeaderEstimate:
-    """Leader estimate: the held leader message (extrapolated by its age) when pinned, else
-    the a_ij-weighted mean of neighbours' implied leader positions p_j + v_j·age − δ_j."""
+    """Estimate the leader from received messages only.
+
+    The held leader message (extrapolated by its age) when pinned, else the a_ij-weighted mean
+    of the neighbours' implied leader positions p_j + v_j·age − δ_j.
+    """
     channel = state.channels[0]
     followers = xp.arange(1, spec.n_followers + 1)
     lead_msg = channel.held_payload[followers, 0]  # (N, 10)
@@ -392,7 +423,7 @@ class StepTerms(NamedTuple):
 
 
 def step_terms(spec: CoreSpec, state: CoreState, xp) -> StepTerms:
-    """True (privileged) per-agent terms of ``state`` for reward and metrics."""
+    """Compute the true (privileged) per-agent terms of ``state`` for reward and metrics."""
     pos = positions(spec, state, xp)
     t = state.step * spec.dt
     lead_psi = xp.broadcast_to(state.leader[3], (spec.n_followers,))
@@ -410,8 +441,8 @@ def step_terms(spec: CoreSpec, state: CoreState, xp) -> StepTerms:
     dist = xp.sqrt(xp.sum(diff**2, axis=-1) + 0.0)
     self_mask = spec.self_mask_with_leader if spec.leader_kind == "vehicle" else spec.self_mask
     dist = xp.where(self_mask, xp.inf, dist)
-    vehicle_distance = xp.min(dist, axis=-1) if others.shape[0] > 1 else xp.full(
-        (spec.n_followers,), xp.inf
+    vehicle_distance = (
+        xp.min(dist, axis=-1) if others.shape[0] > 1 else xp.full((spec.n_followers,), xp.inf)
     )
     collided = (clearance < spec.vehicle_radius) | (vehicle_distance < spec.collision_radius)
     return StepTerms(pos, error, clearance, vehicle_distance, collided)
@@ -426,8 +457,7 @@ def reward_components(spec: CoreSpec, terms: StepTerms, applied: tuple, transmit
     collision = -w.collision * terms.collided
     comm = -(w.comm + spec.cost_per_transmission) * transmit
     efforts = [
-        xp.mean((a / xp.asarray(g.input_limit)) ** 2, axis=-1)
-        for g, a in zip(spec.groups, applied)
+        xp.mean((a / xp.asarray(g.input_limit)) ** 2, axis=-1) for g, a in zip(spec.groups, applied)
     ]
     effort = -w.effort * xp.concatenate(efforts)
     return {
@@ -439,14 +469,19 @@ def reward_components(spec: CoreSpec, terms: StepTerms, applied: tuple, transmit
     }
 
 
-def initial_state(spec: CoreSpec, group_states: tuple, current, xp=np) -> CoreState:
-    """The state at step 0 from initial group states and current."""
+def initial_state(
+    spec: CoreSpec, group_states: tuple, current, noise: CoreNoise, xp=np
+) -> CoreState:
+    """Build the state at step 0: initial vehicle states and the leader's first broadcast.
+
+    The leader transmits at step 0 (as at every multiple of its period); followers have not
+    transmitted yet. ``noise`` drives that first channel step (delays and losses apply).
+    """
     from auv_marl.comm import init_channel_state
 
-    leader = spec.initial_leader
-    return CoreState(
+    state = CoreState(
         step=0,
-        leader=xp.asarray(leader),
+        leader=xp.asarray(spec.initial_leader),
         groups=tuple(xp.asarray(x) for x in group_states),
         applied=tuple(xp.zeros((g.count, g.model.input_dim)) for g in spec.groups),
         channels=tuple(
@@ -455,6 +490,19 @@ def initial_state(spec: CoreSpec, group_states: tuple, current, xp=np) -> CoreSt
         current=xp.asarray(current, dtype=float),
         last_transmit=xp.full((spec.n_followers,), NEVER),
     )
+    messages = xp.concatenate(
+        [xp.reshape(leader_message(state, xp), (1, MESSAGE_DIM)), group_messages(spec, state, xp)]
+    )
+    node_transmit = xp.concatenate(
+        [xp.ones((1,), dtype=bool), xp.zeros((spec.n_followers,), dtype=bool)]
+    )
+    channels = tuple(
+        channel_step(
+            ch, ch_state, 0, spec.dt, node_transmit, messages, messages[:, :3], ch_noise, xp
+        )
+        for ch, ch_state, ch_noise in zip(spec.channels, state.channels, noise.channels)
+    )
+    return state._replace(channels=channels)
 
 
 __all__ = [

@@ -73,7 +73,8 @@ class FormationEnv(ParallelEnv):
     implied leader positions p_j − δ_j. Scales ``pos``, ``vel``, ``age`` and ``clip`` come from
     the scenario's ``sensing`` section.
 
-    **Reward** per agent = sum of named terms (each ≤ 0, reported in ``infos[agent]["reward_terms"]``):
+    **Reward** per agent = sum of named terms (each ≤ 0, reported in
+    ``infos[agent]["reward_terms"]``):
     ``formation`` −w·min(‖e_i‖, cap) with the true error; ``obstacle`` −w·clip((margin −
     clearance)/margin, 0, 1); ``collision`` −w if the agent is within ``vehicle_radius`` of an
     obstacle or ``collision_radius`` of another vehicle; ``comm`` −(w + Σ channel costs) per
@@ -117,6 +118,7 @@ class FormationEnv(ParallelEnv):
             backend: ``"numpy"`` (float64 reference) or ``"jax"`` (the same core functions,
                 jitted; float32 unless ``jax_enable_x64`` is set; first step compiles).
             **overrides: Scenario field overrides (see ``load_scenario``).
+
         """
         if action_mode not in ACTION_MODES:
             raise ValueError(f"action_mode: expected one of {ACTION_MODES}, got {action_mode!r}")
@@ -164,11 +166,11 @@ class FormationEnv(ParallelEnv):
 
     # ------------------------------------------------------------------ spaces
     def observation_space(self, agent: str) -> gymnasium.spaces.Box:
-        """The (shared) observation space; the same object on every call."""
+        """Return the shared observation space (the same object on every call)."""
         return self._observation_spaces[agent]
 
     def action_space(self, agent: str) -> gymnasium.spaces.Space:
-        """The (shared) action space; the same object on every call."""
+        """Return the shared action space (the same object on every call)."""
         return self._action_spaces[agent]
 
     @property
@@ -194,16 +196,18 @@ class FormationEnv(ParallelEnv):
             if group.initial_states is not None:
                 states.append(group.initial_states.copy())
             else:
-                pose = self._rng.uniform(group.initial_low, group.initial_high,
-                                         (group.count, len(group.initial_low)))
-                velocity = np.broadcast_to(group.initial_velocity,
-                                           (group.count, len(group.initial_velocity)))
+                pose = self._rng.uniform(
+                    group.initial_low, group.initial_high, (group.count, len(group.initial_low))
+                )
+                velocity = np.broadcast_to(
+                    group.initial_velocity, (group.count, len(group.initial_velocity))
+                )
                 states.append(np.concatenate([pose, velocity], axis=1))
         current = spec.initial_current
         if spec.current_model is not None and hasattr(spec.current_model, "initial"):
             current = np.asarray(spec.current_model.initial(self._rng), float)
         self._params = tuple(params)
-        self._state = core.initial_state(spec, tuple(states), current, np)
+        self._state = core.initial_state(spec, tuple(states), current, self._noise(), np)
         self._obs = core.observe(spec, self._state, np)
         self.agents = list(self.possible_agents)
         self._metrics = EpisodeMetrics(spec)
@@ -219,7 +223,6 @@ class FormationEnv(ParallelEnv):
         """Advance one step; see the class docstring for action semantics and episode end."""
         if self._state is None:
             raise RuntimeError("call reset() before step()")
-        spec = self.spec_core
         self._check_agents(actions)
         if self.action_mode == "trigger":
             transmit = np.array([self._parse_trigger(a, actions[a]) for a in self.agents])
@@ -230,11 +233,7 @@ class FormationEnv(ParallelEnv):
             transmit = np.array(
                 [float(np.asarray(actions[a], dtype=np.float64)[-1]) > 0 for a in self.agents]
             )
-        noise = core.CoreNoise(
-            channels=tuple(sample_channel_noise(self._rng, spec.n_followers + 1)
-                           for _ in spec.channels),
-            current=self._rng.standard_normal(3),
-        )
+        noise = self._noise()
         new_state, obs, terms, components = self._advance(controls, transmit, noise)
         failure = self._numerical_failure(new_state)
         agents = list(self.agents)
@@ -243,8 +242,9 @@ class FormationEnv(ParallelEnv):
             infos = {a: {"numerical_failure": True, "failure": failure} for a in agents}
             terminations = {a: True for a in agents}
             truncations = {a: False for a in agents}
-            observations = {a: self._obs[i] for i, a in enumerate(self.possible_agents)
-                            if a in agents}
+            observations = {
+                a: self._obs[i] for i, a in enumerate(self.possible_agents) if a in agents
+            }
             self._metrics.numerical_failure = failure
             for a in agents:
                 infos[a]["episode"] = self._metrics.summary()
@@ -288,8 +288,9 @@ class FormationEnv(ParallelEnv):
         """Run the pure core one step: (new state, observations, step terms, reward terms)."""
         spec = self.spec_core
         if self.backend == "numpy":
-            new_state = core.transition(spec, self._state, self._params, controls, transmit,
-                                        noise, np)
+            new_state = core.transition(
+                spec, self._state, self._params, controls, transmit, noise, np
+            )
             obs = core.observe(spec, new_state, np)
             terms = core.step_terms(spec, new_state, np)
             components = core.reward_components(spec, terms, new_state.applied, transmit, np)
@@ -300,16 +301,26 @@ class FormationEnv(ParallelEnv):
 
         if self._jax_step is None:
             self._jax_step = make_jax_step(spec)
-        out = jax.device_get(
-            self._jax_step(self._state, self._params, controls, transmit, noise)
-        )
+        out = jax.device_get(self._jax_step(self._state, self._params, controls, transmit, noise))
         state = jax.tree_util.tree_map(np.asarray, out.state)
         state = state._replace(step=int(state.step))
         return state, np.asarray(out.observation), out.terms, out.components
 
+    def _noise(self) -> core.CoreNoise:
+        """One step of random draws (network, current) from the env's RNG."""
+        return core.CoreNoise(
+            channels=tuple(
+                sample_channel_noise(self._rng, self.spec_core.n_followers + 1)
+                for _ in self.spec_core.channels
+            ),
+            current=self._rng.standard_normal(3),
+        )
+
     def _check_agents(self, actions: dict[str, Any]) -> None:
         if not isinstance(actions, dict):
-            raise ValueError(f"actions: expected a dict agent -> action, got {type(actions).__name__}")
+            raise ValueError(
+                f"actions: expected a dict agent -> action, got {type(actions).__name__}"
+            )
         for agent in actions:
             if agent not in self._group_of:
                 raise ValueError(
@@ -324,9 +335,7 @@ class FormationEnv(ParallelEnv):
     def _parse_trigger(self, agent: str, action: Any) -> bool:
         value = np.asarray(action)
         if value.shape not in ((), (1,)) or not np.issubdtype(value.dtype, np.number):
-            raise ValueError(
-                f"agent {agent!r}: trigger action must be 0 or 1, got {action!r}"
-            )
+            raise ValueError(f"agent {agent!r}: trigger action must be 0 or 1, got {action!r}")
         value = value.reshape(())
         if not np.isfinite(value) or value not in (0, 1):
             raise ValueError(f"agent {agent!r}: trigger action must be 0 or 1, got {action!r}")
@@ -336,7 +345,7 @@ class FormationEnv(ParallelEnv):
         spec = self.spec_core
         shape = (spec.max_input_dim + 1,)
         controls = []
-        for group, x in zip(spec.groups, self._state.groups):
+        for group in spec.groups:
             rows = []
             for name in group.agent_names:
                 if name not in actions:
@@ -347,9 +356,7 @@ class FormationEnv(ParallelEnv):
                         f"agent {name!r}: {source} action has shape {a.shape}, expected {shape}"
                     )
                 if not np.all(np.isfinite(a)):
-                    raise ValueError(
-                        f"agent {name!r}: {source} action is not finite: {a.tolist()}"
-                    )
+                    raise ValueError(f"agent {name!r}: {source} action is not finite: {a.tolist()}")
                 rows.append(np.clip(a[: group.model.input_dim], -1.0, 1.0))
             controls.append(np.asarray(rows) * group.input_limit)
         return tuple(controls)
@@ -369,8 +376,9 @@ class FormationEnv(ParallelEnv):
         """Onboard information of each live agent (what scripted policies act on)."""
         if self._state is None:
             raise RuntimeError("call reset() before local_views()")
-        return build_views(self.spec_core, self._state, self._obs,
-                           self.agents if agents is None else agents)
+        return build_views(
+            self.spec_core, self._state, self._obs, self.agents if agents is None else agents
+        )
 
     def state(self) -> np.ndarray:
         """Privileged global state (for centralised critics)."""
@@ -387,7 +395,7 @@ class FormationEnv(ParallelEnv):
 
     @property
     def episode_params(self) -> tuple:
-        """This episode's per-group model parameters (with model uncertainty applied)."""
+        """Per-group model parameters of this episode (with model uncertainty applied)."""
         return self._params
 
     def episode_metrics(self) -> dict[str, Any]:

@@ -45,8 +45,9 @@ class EpisodeMetrics:
         self._last_positions: np.ndarray | None = None
         self.numerical_failure = ""
 
-    def record(self, state: core.CoreState, terms: core.StepTerms, transmit: Any,
-               applied: Any) -> None:
+    def record(
+        self, state: core.CoreState, terms: core.StepTerms, transmit: Any, applied: Any
+    ) -> None:
         """Record one state (``transmit``/``applied`` None for the initial state)."""
         errors = np.asarray(terms.formation_error)
         self.sq_error_sum += float(np.sum(errors**2))
@@ -82,7 +83,7 @@ class EpisodeMetrics:
         return (last + 1) * self.spec.dt
 
     def summary(self) -> dict[str, Any]:
-        """The metrics as a plain dict (JSON-serialisable)."""
+        """Return the metrics as a plain, JSON-serialisable dict."""
         n = self.spec.n_followers
         agent_steps = max(self.steps * n, 1)
         return {

@@ -101,18 +101,27 @@ class Renderer:
             kind = type(obstacle).__name__
             if kind == "Sphere":
                 c, r = np.asarray(obstacle.center), float(obstacle.radius)
-                ax.plot_wireframe(c[0] + r * np.cos(u) * np.sin(v), c[1] + r * np.sin(u) * np.sin(v),
-                                  c[2] + r * np.cos(v), color="gray", lw=0.4)
+                ax.plot_wireframe(
+                    c[0] + r * np.cos(u) * np.sin(v),
+                    c[1] + r * np.sin(u) * np.sin(v),
+                    c[2] + r * np.cos(v),
+                    color="gray",
+                    lw=0.4,
+                )
             elif kind == "VerticalCylinder":
                 c, r = np.asarray(obstacle.center_xy), float(obstacle.radius)
                 theta, z = np.mgrid[0 : 2 * np.pi : 16j, 0:1:2j]
                 zz = obstacle.z_min + z * (obstacle.z_max - obstacle.z_min)
-                ax.plot_wireframe(c[0] + r * np.cos(theta), c[1] + r * np.sin(theta), zz,
-                                  color="gray", lw=0.4)
+                ax.plot_wireframe(
+                    c[0] + r * np.cos(theta), c[1] + r * np.sin(theta), zz, color="gray", lw=0.4
+                )
             elif kind == "Box":
                 c, h = np.asarray(obstacle.center), np.asarray(obstacle.half_extents)
-                corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1)
-                                    for sz in (-1, 1)]) * h + c
+                corners = (
+                    np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+                    * h
+                    + c
+                )
                 for a in range(8):
                     for b in range(a + 1, 8):
                         if np.sum(np.abs(corners[a] - corners[b]) > 1e-9) == 1:

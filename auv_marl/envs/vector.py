@@ -57,8 +57,9 @@ def _step_output(spec: CoreSpec, state, params, controls, transmit, noise, xp) -
     terms = core.step_terms(spec, new, xp)
     components = core.reward_components(spec, terms, new.applied, transmit, xp)
     reward = sum(components.values())
-    finite = xp.all(xp.stack([xp.all(xp.isfinite(x)) for x in new.groups]
-                             + [xp.all(xp.isfinite(new.leader))]))
+    finite = xp.all(
+        xp.stack([xp.all(xp.isfinite(x)) for x in new.groups] + [xp.all(xp.isfinite(new.leader))])
+    )
     return StepOutput(new, obs, reward, components, terms, finite)
 
 
@@ -76,7 +77,7 @@ def split_actions(spec: CoreSpec, actions, xp):
     """(…, N, m + 1) control-mode actions → (controls per group in physical units, transmit)."""
     clipped = xp.clip(actions, -1.0, 1.0)
     controls = tuple(
-        clipped[..., g.start:g.start + g.count, : g.model.input_dim] * xp.asarray(g.input_limit)
+        clipped[..., g.start : g.start + g.count, : g.model.input_dim] * xp.asarray(g.input_limit)
         for g in spec.groups
     )
     return controls, actions[..., -1] > 0
@@ -94,10 +95,16 @@ class BatchedFormationEnv:
     Shapes: observations ``(n_envs, N, obs_dim)`` float32; actions ``(n_envs, N, m + 1)``
     in [-1, 1] (last component: transmit if > 0); rewards ``(n_envs, N)``; ``terminated``
     and ``truncated`` ``(n_envs,)`` bool (episode-level: the whole team ends together).
+
     """
 
-    def __init__(self, scenario: str | Scenario = "training_small", n_envs: int = 64,
-                 seed: int = 0, **overrides: Any) -> None:
+    def __init__(
+        self,
+        scenario: str | Scenario = "training_small",
+        n_envs: int = 64,
+        seed: int = 0,
+        **overrides: Any,
+    ) -> None:
         if n_envs < 1:
             raise ValueError(f"n_envs: expected >= 1, got {n_envs}")
         jax, jnp = _jax()
@@ -124,11 +131,14 @@ class BatchedFormationEnv:
         rng = np.random.default_rng(seed)
         per_env = []
         for _ in range(self.n_envs):
-            per_env.append(tuple(
-                perturb_params(g.params_nominal, g.uncertainty, g.count, rng) if g.uncertainty
-                else g.params_nominal
-                for g in self.spec.groups
-            ))
+            per_env.append(
+                tuple(
+                    perturb_params(g.params_nominal, g.uncertainty, g.count, rng)
+                    if g.uncertainty
+                    else g.params_nominal
+                    for g in self.spec.groups
+                )
+            )
         if all(g.uncertainty == 0 for g in self.spec.groups):
             return None  # shared nominal params: closed over, not vmapped
         return self._jax.tree_util.tree_map(lambda *xs: jnp.stack(xs), *per_env)
@@ -147,15 +157,21 @@ class BatchedFormationEnv:
             else:
                 low, high = jnp.asarray(group.initial_low), jnp.asarray(group.initial_high)
                 pose = low + (high - low) * jax.random.uniform(k, (group.count, low.shape[0]))
-                vel = jnp.broadcast_to(jnp.asarray(group.initial_velocity),
-                                       (group.count, group.initial_velocity.shape[0]))
+                vel = jnp.broadcast_to(
+                    jnp.asarray(group.initial_velocity),
+                    (group.count, group.initial_velocity.shape[0]),
+                )
                 states.append(jnp.concatenate([pose, vel], axis=1))
         current = jnp.asarray(spec.initial_current)
         if spec.current_model is not None and hasattr(spec.current_model, "sigma"):
-            current = current + spec.current_model.sigma * jax.random.normal(keys[0], (3,))
-        state = core.initial_state(spec, tuple(states), current, jnp)
-        return state._replace(step=jnp.asarray(0, dtype=jnp.int32),
-                              last_transmit=jnp.asarray(state.last_transmit, dtype=jnp.int32))
+            current = current + spec.current_model.sigma * jax.random.normal(
+                jax.random.fold_in(keys[0], 1), (3,)
+            )
+        state = core.initial_state(spec, tuple(states), current, self._noise(keys[0]), jnp)
+        return state._replace(
+            step=jnp.asarray(0, dtype=jnp.int32),
+            last_transmit=jnp.asarray(state.last_transmit, dtype=jnp.int32),
+        )
 
     def _noise(self, key):
         from auv_marl.comm import sample_channel_noise_jax
@@ -163,8 +179,9 @@ class BatchedFormationEnv:
         jax = self._jax
         keys = jax.random.split(key, len(self.spec.channels) + 1)
         return core.CoreNoise(
-            channels=tuple(sample_channel_noise_jax(k, self.spec.n_followers + 1)
-                           for k in keys[1:]),
+            channels=tuple(
+                sample_channel_noise_jax(k, self.spec.n_followers + 1) for k in keys[1:]
+            ),
             current=jax.random.normal(keys[0], (3,)),
         )
 
@@ -177,8 +194,15 @@ class BatchedFormationEnv:
         spec = self.spec
         k_noise, k_reset = jax.random.split(key)
         controls, transmit = split_actions(spec, actions, jnp)
-        out = _step_output(spec, state, self._params_or_nominal(params), controls, transmit,
-                           self._noise(k_noise), jnp)
+        out = _step_output(
+            spec,
+            state,
+            self._params_or_nominal(params),
+            controls,
+            transmit,
+            self._noise(k_noise),
+            jnp,
+        )
         collided = jnp.any(out.terms.collided) & spec.scenario.terminate_on_collision
         terminated = collided | ~out.finite
         truncated = (~terminated) & (out.state.step >= spec.scenario.max_steps)

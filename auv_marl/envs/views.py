@@ -26,6 +26,7 @@ class ReceivedMessages:
         age_steps: (k,) steps since each held message was *sent* (0 where never received).
         valid: (k,) bool, a message from that sender has been received.
         weights: (k,) graph weights a_ij (b_i for the leader).
+
     """
 
     senders: np.ndarray
@@ -65,6 +66,7 @@ class LocalView:
         obstacle_valid: (k,) bool.
         steps_since_transmit: steps since this agent last transmitted (large if never).
         observation: the flat float32 observation of this agent.
+
     """
 
     agent: str
@@ -93,8 +95,9 @@ class LocalView:
     observation: np.ndarray
 
 
-def build_views(spec: CoreSpec, state: core.CoreState, observations: np.ndarray,
-                agents: list[str] | None = None) -> dict[str, LocalView]:
+def build_views(
+    spec: CoreSpec, state: core.CoreState, observations: np.ndarray, agents: list[str] | None = None
+) -> dict[str, LocalView]:
     """LocalViews of the listed agents (default: all) from the core state (numpy)."""
     pos = core.positions(spec, state, np)
     psi = core.headings(spec, state, np)
@@ -103,8 +106,9 @@ def build_views(spec: CoreSpec, state: core.CoreState, observations: np.ndarray,
     offsets = core.formation_offsets(spec, t, est.heading, np)
     offset_rates = (core.formation_offsets(spec, t + spec.dt, est.heading, np) - offsets) / spec.dt
     if spec.sensing.k_obstacles > 0:
-        rel, dist, valid = spec.obstacles.nearest(pos, spec.sensing.k_obstacles,
-                                                  spec.sensing.range, np)
+        rel, dist, valid = spec.obstacles.nearest(
+            pos, spec.sensing.k_obstacles, spec.sensing.range, np
+        )
     else:
         rel = np.zeros((spec.n_followers, 0, 3))
         dist = np.zeros((spec.n_followers, 0))
@@ -122,8 +126,10 @@ def build_views(spec: CoreSpec, state: core.CoreState, observations: np.ndarray,
                 sent = ch_state.held_send_step[i + 1, senders]
                 got = sent >= 0
                 weights = np.array(
-                    [channel.graph.pinning[i] if j == 0 else channel.graph.adjacency[i, j - 1]
-                     for j in senders]
+                    [
+                        channel.graph.pinning[i] if j == 0 else channel.graph.adjacency[i, j - 1]
+                        for j in senders
+                    ]
                 )
                 messages[channel.name] = ReceivedMessages(
                     senders=senders,
@@ -133,16 +139,29 @@ def build_views(spec: CoreSpec, state: core.CoreState, observations: np.ndarray,
                     weights=weights,
                 )
             views[name] = LocalView(
-                agent=name, index=i, model=group.model.name, step=int(state.step), t=float(t),
-                dt=spec.dt, state=np.asarray(x[local]), applied=np.asarray(applied[local]),
-                input_limit=group.input_limit, position=pos[i], heading=float(psi[i]),
-                leader_position=est.position[i], leader_velocity=est.velocity[i],
-                leader_heading=float(est.heading[i]), leader_known=bool(est.known[i]),
+                agent=name,
+                index=i,
+                model=group.model.name,
+                step=int(state.step),
+                t=float(t),
+                dt=spec.dt,
+                state=np.asarray(x[local]),
+                applied=np.asarray(applied[local]),
+                input_limit=group.input_limit,
+                position=pos[i],
+                heading=float(psi[i]),
+                leader_position=est.position[i],
+                leader_velocity=est.velocity[i],
+                leader_heading=float(est.heading[i]),
+                leader_known=bool(est.known[i]),
                 offset=offsets[i],
-                desired_position=np.where(spec.vertical_weight[i] > 0, est.position[i] + offsets[i],
-                                          pos[i]),
+                desired_position=np.where(
+                    spec.vertical_weight[i] > 0, est.position[i] + offsets[i], pos[i]
+                ),
                 desired_velocity=est.velocity[i] + offset_rates[i],
-                messages=messages, obstacle_vectors=rel[i], obstacle_distances=dist[i],
+                messages=messages,
+                obstacle_vectors=rel[i],
+                obstacle_distances=dist[i],
                 obstacle_valid=valid[i],
                 steps_since_transmit=int(min(state.step - state.last_transmit[i], 2**30)),
                 observation=observations[i],

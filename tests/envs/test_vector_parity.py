@@ -27,23 +27,29 @@ def test_vmapped_jax_core_matches_numpy_for_500_steps(scenario):
         params = env.episode_params
         rng = np.random.default_rng(7)
         states_np = [env.core_state, env.core_state]
-        state_j = jax.tree_util.tree_map(lambda a, b: jnp.stack([jnp.asarray(a), jnp.asarray(b)]),
-                                         env.core_state, env.core_state)
-        step_j = jax.jit(jax.vmap(
-            lambda s, a, n: _step_output(spec, s, params, *split_actions(spec, a, jnp), n, jnp)
-        ))
+        state_j = jax.tree_util.tree_map(
+            lambda a, b: jnp.stack([jnp.asarray(a), jnp.asarray(b)]), env.core_state, env.core_state
+        )
+        step_j = jax.jit(
+            jax.vmap(
+                lambda s, a, n: _step_output(spec, s, params, *split_actions(spec, a, jnp), n, jnp)
+            )
+        )
         worst = 0.0
         for _ in range(PARITY_STEPS):
             actions = rng.uniform(-1.2, 1.2, (2, spec.n_followers, spec.max_input_dim + 1))
             noises = [
-                core.CoreNoise(tuple(sample_channel_noise(rng, spec.n_followers + 1)
-                                     for _ in spec.channels), rng.standard_normal(3))
+                core.CoreNoise(
+                    tuple(sample_channel_noise(rng, spec.n_followers + 1) for _ in spec.channels),
+                    rng.standard_normal(3),
+                )
                 for _ in range(2)
             ]
             for e in range(2):
                 controls, transmit = split_actions(spec, actions[e], np)
-                states_np[e] = core.transition(spec, states_np[e], params, controls, transmit,
-                                               noises[e], np)
+                states_np[e] = core.transition(
+                    spec, states_np[e], params, controls, transmit, noises[e], np
+                )
             noise_j = jax.tree_util.tree_map(lambda a, b: jnp.stack([a, b]), *noises)
             state_j = step_j(state_j, jnp.asarray(actions), noise_j).state
             for e in range(2):
@@ -60,7 +66,7 @@ def test_jax_backend_env_reproduces_numpy_env_rollout():
     """FormationEnv(backend='jax') under x64 follows the numpy env step by step."""
     with jax.enable_x64(True):
         envs = [auv_marl.make_env("training_small", backend=b) for b in ("numpy", "jax")]
-        obs = [e.reset(seed=11)[0] for e in envs]
+        [e.reset(seed=11)[0] for e in envs]
         rng = np.random.default_rng(5)
         for _ in range(100):
             actions = {a: rng.uniform(-1, 1, 5).astype(np.float32) for a in envs[0].agents}
@@ -77,7 +83,7 @@ def test_batched_env_auto_resets_and_copies_differ():
     start = np.asarray(env.state.groups[0])
     assert not np.allclose(start[0], start[1]), "copies must start from different random states"
     actions = np.zeros((4, 3, env.action_dim), dtype=np.float32)
-    for k in range(5):
+    for _k in range(5):
         obs, reward, terminated, truncated, info = env.step(actions)
     assert np.all(np.asarray(truncated)), "max_steps=5 must truncate every copy at step 5"
     assert np.all(np.asarray(env.state.step) == 0), "truncated copies must auto-reset"
