@@ -175,7 +175,47 @@ def main(argv: list[str] | None = None) -> int:
     rep.add_argument("--plots", default=None, help="write the paper's figures into this folder")
     rep.add_argument("--quick", action="store_true", help="shortened runs (seconds)")
     rep.add_argument("--seed", type=int, default=0)
+    tr = sub.add_parser("train", help="train a shared PPO policy from a training config")
+    tr.add_argument("config", help="bundled config name (configs/train) or YAML path")
+    tr.add_argument("--seed", type=int, default=None)
+    tr.add_argument("--device", default="auto", help="torch device: auto, cpu, cuda")
+    tr.add_argument("--resume", default=None, help="checkpoint .zip to continue from")
+    tr.add_argument("--total-timesteps", type=int, default=None)
+    tr.add_argument("--log-dir", default=None)
+    tr.add_argument("--no-progress", action="store_true", help="no progress bar")
+    ev = sub.add_parser("evaluate", help="compare broadcast triggers on held-out seeds")
+    ev.add_argument("scenario")
+    ev.add_argument("--policies", default="learned,always,periodic:4,et:0.1",
+                    help="comma-separated: learned[:PATH], always, periodic:K, et:EPS")
+    ev.add_argument("--episodes", type=int, default=10)
+    ev.add_argument("--seed", type=int, default=0)
+    ev.add_argument("--json", action="store_true")
+    ev.add_argument("--plot", default=None, help="write the Pareto plot (sweeps scripted triggers)")
     args = parser.parse_args(argv)
+
+    if args.command == "train":
+        from auv_marl.training.train import load_train_config, train
+
+        changes = {k: v for k, v in (("seed", args.seed), ("total_timesteps",
+                   args.total_timesteps), ("log_dir", args.log_dir)) if v is not None}
+        config = load_train_config(args.config, **changes)
+        final = train(config, resume=args.resume, device=args.device,
+                      progress=not args.no_progress)
+        print(f"trained {config.total_timesteps} steps; model: {final}")
+        return 0
+
+    if args.command == "evaluate":
+        from auv_marl.evaluation.triggers import evaluate, format_table, pareto_plot
+
+        if args.episodes < 2:
+            parser.error(f"--episodes must be >= 2 for confidence intervals, got {args.episodes}")
+        specs = [s.strip() for s in args.policies.split(",") if s.strip()]
+        result = evaluate(args.scenario, specs, args.episodes, args.seed,
+                          sweep=args.plot is not None)
+        if args.plot:
+            pareto_plot(result, args.plot)
+        print(json.dumps(_jsonable(result), sort_keys=True) if args.json else format_table(result))
+        return 0
 
     if args.command == "reproduce":
         module = importlib.import_module(REPRODUCTIONS[args.paper])

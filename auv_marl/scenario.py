@@ -174,11 +174,14 @@ class RewardWeights:
     effort: float = 0.01
     formation_cap: float = 20.0  # [m] formation error is capped here in the reward
     obstacle_margin: float = 2.0  # [m] proximity penalty starts at this clearance
+    team_share: float = 0.0  # reward = (1 − β)·own terms + β·team mean of the terms
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
             if getattr(self, f.name) < 0:
                 raise ValueError(f"{f.name}: expected >= 0, got {getattr(self, f.name)}")
+        if self.team_share > 1:
+            raise ValueError(f"team_share: expected in [0, 1], got {self.team_share}")
 
 
 @dataclass(frozen=True)

@@ -2,9 +2,49 @@
 
 ``list_policies()`` names them; ``make_policy(name, env, **params)`` builds one. Baselines need
 no RL stack; they act on the same LocalViews as learned agents.
+
+========================  ============================================================  =======
+policy                    what                                                          source
+========================  ============================================================  =======
+zero, random              no input / uniform random actions                             –
+formation_pd              per-model formation-keeping law (built-in base controller)    –
+triggered                 any base policy + scripted broadcast trigger                  –
+lmi_consensus             delayed dual-topology consensus with S_U (eq. 18)             SPEC §2
+pt_adrc, adrc, fixed_time predefined-time ADRC formation control and comparators        SPEC §3
+drpsc, drpsc_memoryless,  predefined-time sliding mode + METM, comparators              SPEC §4
+ftsmc, smc
+clf_cbf                   CLF–CBF QP safety filter around any nominal policy            SPEC §5
+go_to_goal                straight-line rendezvous (an unsafe nominal for the filter)   –
+lyapunov_backstepping     backstepping tracking for the underactuated 5-DOF AUV         SPEC §5
+coop_path_following       γ-coordination with event-triggered communication             SPEC §5
+========================  ============================================================  =======
 """
 
-from auv_marl.baselines import formation_pd
+from auv_marl.baselines import (
+    broadcast_triggers,
+    cbf,
+    consensus,
+    drpsc,
+    formation_pd,
+    go_to_goal,
+    lyapunov,
+    path_following,
+    pt_adrc,
+)
 from auv_marl.baselines.policy import Policy, list_policies, make_policy, register_policy
 
-__all__ = ["Policy", "formation_pd", "list_policies", "make_policy", "register_policy"]
+__all__ = [
+    "Policy",
+    "broadcast_triggers",
+    "cbf",
+    "consensus",
+    "drpsc",
+    "formation_pd",
+    "go_to_goal",
+    "list_policies",
+    "lyapunov",
+    "make_policy",
+    "path_following",
+    "pt_adrc",
+    "register_policy",
+]

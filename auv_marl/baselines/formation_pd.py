@@ -179,3 +179,52 @@ class FormationPD:
         rows = list(UNDERACTUATED_ROWS)
         tau, *_ = np.linalg.lstsq(b_matrix[rows], nu_dot_d - free[rows], rcond=None)
         return tau
+
+
+def kinematic_formation_controls(spec: Any, state: Any, xp: Any, k_p: float = 0.8,
+                                 k_psi: float = 1.5) -> tuple:
+    """The ``kinematic_auv`` law of :class:`FormationPD` as a pure function of the core state.
+
+    Computes, for every follower at once and from onboard information only (the core's
+    leader estimate from held messages), the same command as ``FormationPD`` does from a
+    LocalView: v = v_d + k_p (p_d − p) rotated into the body frame, r = k_ψ wrap(ψ̂_L − ψ),
+    with v_d = v̂_L + (δ(t + dt) − δ(t)) / dt. Works with numpy and ``jax.numpy``, so the batched
+    JAX env can run it inside its jitted step (trigger mode).
+
+    Args:
+        spec: The CoreSpec; every group must be ``kinematic_auv``.
+        state: The core state.
+        xp: Array namespace.
+        k_p: Position gain [1/s].
+        k_psi: Heading gain [1/s].
+
+    Returns:
+        One (n_g, 4) array of physical commands [u, v, w, r] per group.
+
+    Raises:
+        ValueError: If a group is not a kinematic AUV.
+    """
+    from auv_marl.envs import core
+
+    for group in spec.groups:
+        if group.model.name != "kinematic_auv":
+            raise ValueError(
+                "kinematic_formation_controls drives kinematic_auv groups only; "
+                f"{', '.join(group.agent_names)} are {group.model.name!r}"
+            )
+    t = state.step * spec.dt
+    estimate = core.leader_estimate(spec, state, xp)
+    offsets = core.formation_offsets(spec, t, estimate.heading, xp)
+    offsets_next = core.formation_offsets(spec, t + spec.dt, estimate.heading, xp)
+    desired_velocity = estimate.velocity + (offsets_next - offsets) / spec.dt
+    pos = core.positions(spec, state, xp)
+    psi = core.headings(spec, state, xp)
+    world = desired_velocity + k_p * (estimate.position + offsets - pos)
+    c, s = xp.cos(psi), xp.sin(psi)
+    heading_error = xp.arctan2(xp.sin(estimate.heading - psi), xp.cos(estimate.heading - psi))
+    commands = xp.stack(
+        [c * world[:, 0] + s * world[:, 1], -s * world[:, 0] + c * world[:, 1], world[:, 2],
+         k_psi * heading_error],
+        axis=-1,
+    )
+    return tuple(commands[g.start:g.start + g.count] for g in spec.groups)

@@ -170,8 +170,10 @@ LOSSES = {"none": NoLoss, "bernoulli": BernoulliLoss, "gilbert_elliott": Gilbert
 def make_graph(spec: dict, n_followers: int, what: str = "graph") -> Graph:
     """Build a Graph from a config mapping.
 
-    Forms: ``{type: complete|chain|ring|star, weight: 1.0, pinned: [1, ...] | all}`` (pinned
-    lists follower numbers 1..N that hear the leader; default ``[1]``, ``star`` pins all), or
+    Forms: ``{type: complete|chain|ring|star, weight: 1.0, pinned: [1, ...] | all,
+    bidirectional: false}`` (``pinned`` lists exactly the follower numbers 1..N that hear the
+    leader, default ``[1]``; ``star`` pins all; ``chain``/``ring`` links i → i+1, both ways
+    when ``bidirectional``), or
     ``{adjacency: [[...]], pinning: [...]}``, or ``{laplacian: [[...]], leader_pinning: [...]}``.
     """
     spec = dict(spec)
@@ -195,15 +197,16 @@ def make_graph(spec: dict, n_followers: int, what: str = "graph") -> Graph:
         elif kind == "star":
             graph = Graph.star_from_leader(n_followers, weight)
         elif kind in ("chain", "ring"):
-            base = (
-                Graph.chain(n_followers, weight)
-                if kind == "chain"
-                else Graph.ring(n_followers, weight, bool(spec.get("bidirectional", True)))
-            )
+            make = Graph.chain if kind == "chain" else Graph.ring
+            base = make(n_followers, weight, bidirectional=bool(spec.get("bidirectional", False)))
             pin = np.zeros(n_followers)
             for node in pinned_nodes:
+                if not 1 <= int(node) <= n_followers:
+                    raise ConfigError(
+                        f"{what}.pinned: follower {node} out of range 1..{n_followers}"
+                    )
                 pin[int(node) - 1] = weight
-            graph = Graph(base.adjacency, np.maximum(base.pinning, pin))
+            graph = Graph(base.adjacency, pin)
         else:
             raise ConfigError(f"{what}.type: unknown {kind!r} (valid: chain, complete, ring, star)")
     if graph.n_followers != n_followers:

@@ -469,6 +469,15 @@ def reward_components(spec: CoreSpec, terms: StepTerms, applied: tuple, transmit
     }
 
 
+def total_reward(spec: CoreSpec, components: dict, xp):
+    """(N,) reward: (1 − β)·Σ own terms + β·(team mean of Σ terms), β = reward.team_share."""
+    own = sum(components.values())
+    share = spec.reward.team_share
+    if share == 0:
+        return own
+    return (1.0 - share) * own + share * xp.mean(own)
+
+
 def initial_state(
     spec: CoreSpec, group_states: tuple, current, noise: CoreNoise, xp=np
 ) -> CoreState:

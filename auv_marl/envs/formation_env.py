@@ -78,7 +78,8 @@ class FormationEnv(ParallelEnv):
     ``formation`` −w·min(‖e_i‖, cap) with the true error; ``obstacle`` −w·clip((margin −
     clearance)/margin, 0, 1); ``collision`` −w if the agent is within ``vehicle_radius`` of an
     obstacle or ``collision_radius`` of another vehicle; ``comm`` −(w + Σ channel costs) per
-    transmission; ``effort`` −w·mean((τ/τ_max)²).
+    transmission; ``effort`` −w·mean((τ/τ_max)²). The reward is (1 − β)·(own terms) +
+    β·(team mean), with β = ``reward.team_share`` (0: individual, 1: fully shared).
 
     **Episode end.** ``terminated`` for every agent on any collision (if
     ``terminate_on_collision``) or on a numerical failure (non-finite state:
@@ -223,6 +224,7 @@ class FormationEnv(ParallelEnv):
         """Advance one step; see the class docstring for action semantics and episode end."""
         if self._state is None:
             raise RuntimeError("call reset() before step()")
+        spec = self.spec_core
         self._check_agents(actions)
         if self.action_mode == "trigger":
             transmit = np.array([self._parse_trigger(a, actions[a]) for a in self.agents])
@@ -258,12 +260,13 @@ class FormationEnv(ParallelEnv):
         terminated = collided and self.scenario.terminate_on_collision
         truncated = (not terminated) and new_state.step >= self.scenario.max_steps
         observations, rewards, infos = {}, {}, {}
+        totals = core.total_reward(spec, components, np)
         for i, a in enumerate(self.possible_agents):
             if a not in agents:
                 continue
             observations[a] = self._obs[i]
             named = {k: float(v[i]) for k, v in components.items()}
-            rewards[a] = float(sum(named.values()))
+            rewards[a] = float(totals[i])
             infos[a] = {
                 "reward_terms": named,
                 "formation_error": float(terms.formation_error[i]),

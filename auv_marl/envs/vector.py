@@ -56,7 +56,7 @@ def _step_output(spec: CoreSpec, state, params, controls, transmit, noise, xp) -
     obs = core.observe(spec, new, xp)
     terms = core.step_terms(spec, new, xp)
     components = core.reward_components(spec, terms, new.applied, transmit, xp)
-    reward = sum(components.values())
+    reward = core.total_reward(spec, components, xp)
     finite = xp.all(
         xp.stack([xp.all(xp.isfinite(x)) for x in new.groups] + [xp.all(xp.isfinite(new.leader))])
     )
@@ -93,7 +93,9 @@ class BatchedFormationEnv:
         **overrides: Scenario overrides (see ``load_scenario``).
 
     Shapes: observations ``(n_envs, N, obs_dim)`` float32; actions ``(n_envs, N, m + 1)``
-    in [-1, 1] (last component: transmit if > 0); rewards ``(n_envs, N)``; ``terminated``
+    in [-1, 1] (last component: transmit if > 0) in control mode, ``(n_envs, N, 1)`` with
+    values 0/1 (transmit) in trigger mode, where ``base_controls(spec, state, jnp)`` computes
+    the control inside the jitted step; rewards ``(n_envs, N)``; ``terminated``
     and ``truncated`` ``(n_envs,)`` bool (episode-level: the whole team ends together).
 
     """
@@ -103,19 +105,31 @@ class BatchedFormationEnv:
         scenario: str | Scenario = "training_small",
         n_envs: int = 64,
         seed: int = 0,
+        action_mode: str = "control",
+        base_controls: Any = None,
         **overrides: Any,
     ) -> None:
         if n_envs < 1:
             raise ValueError(f"n_envs: expected >= 1, got {n_envs}")
+        if action_mode not in ("control", "trigger"):
+            raise ValueError(f"action_mode: expected 'control' or 'trigger', got {action_mode!r}")
+        if action_mode == "trigger" and base_controls is None:
+            raise ValueError(
+                "action_mode='trigger' needs base_controls(spec, state, xp) -> controls per "
+                "group (a pure base controller, e.g. "
+                "auv_marl.baselines.formation_pd.kinematic_formation_controls)"
+            )
         jax, jnp = _jax()
         self._jax, self._jnp = jax, jnp
+        self.action_mode = action_mode
+        self.base_controls = base_controls
         self.scenario = load_scenario(scenario, **overrides)
         self.spec = build_core_spec(self.scenario)
         self.n_envs = n_envs
         self.n_agents = self.spec.n_followers
         self.agents = list(self.scenario.agent_names)
         self.obs_dim = self.spec.obs_dim
-        self.action_dim = self.spec.max_input_dim + 1
+        self.action_dim = self.spec.max_input_dim + 1 if action_mode == "control" else 1
         self.params = self._draw_params(seed)
         self._key = jax.random.PRNGKey(seed)
         self._reset_fn = jax.jit(jax.vmap(self._reset_one))
@@ -193,7 +207,11 @@ class BatchedFormationEnv:
         jax, jnp = self._jax, self._jnp
         spec = self.spec
         k_noise, k_reset = jax.random.split(key)
-        controls, transmit = split_actions(spec, actions, jnp)
+        if self.action_mode == "trigger":
+            controls = self.base_controls(spec, state, jnp)
+            transmit = actions[..., 0] > 0.5
+        else:
+            controls, transmit = split_actions(spec, actions, jnp)
         out = _step_output(
             spec,
             state,

@@ -31,4 +31,4 @@ sensing: {range: 20.0, k_obstacles: 2, position_scale: 5.0}
 collision_radius: 0.8
 vehicle_radius: 0.3
 terminate_on_collision: false
-reward: {formation: 1.0, comm: 0.2, effort: 0.01, formation_cap: 20.0}
+reward: {formation: 1.0, comm: 0.2, effort: 0.01, formation_cap: 20.0, team_share: 1.0}

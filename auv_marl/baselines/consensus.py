@@ -1,0 +1,175 @@
+"""Delayed dual-topology formation consensus with a nonconvex input set (SPEC §2, eq. 18).
+
+Yue et al., JMSE 2023, 11, 1362. For follower i with state ξ_i = [ξ1_i; ξ2_i] (pose
+[x, y, z, θ, ψ] and pose rates) and formation offset Δ_i = [Δd_i; 0]:
+
+    u_i(k) = S_U[ K_p ( Σ_j a_ij (ζ1_j − ζ1_i) − a_p0i (ζ1_i − ξ1_0) )(k − τ_p)
+                + K_v ( Σ_j b_ij (ζ2_j − ζ2_i) − b_v0i (ζ2_i − ξ2_0) )(k − τ_v) ],
+
+with ζ_i = ξ_i − Δ_i, a_ij / a_p0i the weights of the **position** channel graph (L_p, L_p0)
+and b_ij / b_v0i those of the **velocity** channel graph (L_v, L_v0). Everything a follower
+uses of another vehicle is the last message it *received* on that channel; "(k − τ)" is that
+message's age, so the follower pairs each received ξ_j(k − τ) with its own ξ_i(k − τ) from
+its own history (the relative measurement of eq. 18 is taken at the delayed instant).
+Messages older than ``max_delay_steps`` (M̄) are stale and dropped from the sums (SPEC §2:
+unbounded delays are capped). S_U is the radial constraint operator onto the agent's
+star-shaped input set (``input_sets.radial_projection``; the paper's set by default).
+
+The command is a pose acceleration. For ``double_integrator_auv`` it is the input itself;
+for ``auv5_full`` it is mapped to body forces by the computed-torque (feedback
+linearization) map ``dynamics.computed_torque_auv5`` on the nominal model.
+
+Stats: ``input_set_violations`` (commands outside U: must stay 0), ``projection_active``
+(steps where S_U changed the command), ``stale_dropped`` (terms dropped as older than M̄).
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from typing import Any
+
+import numpy as np
+
+from auv_marl.baselines.input_sets import paper_input_set, radial_projection
+from auv_marl.baselines.policy import action_size, register_policy
+from auv_marl.dynamics import computed_torque_auv5
+
+SUPPORTED_MODELS = ("double_integrator_auv", "auv5_full")
+
+
+@register_policy("lmi_consensus")
+class LMIConsensus:
+    """The constrained coordination law of SPEC §2 eq. (18) (see module docstring)."""
+
+    name = "lmi_consensus"
+
+    def __init__(
+        self,
+        k_p: float = 0.002,
+        k_v: float = 0.08,
+        max_delay_steps: int = 2,
+        input_set: Any = None,
+        position_channel: str = "position",
+        velocity_channel: str = "velocity",
+    ) -> None:
+        if k_p < 0 or k_v < 0:
+            raise ValueError(f"gains must be >= 0, got k_p={k_p}, k_v={k_v}")
+        if max_delay_steps < 0:
+            raise ValueError(f"max_delay_steps: expected >= 0, got {max_delay_steps}")
+        self.k_p, self.k_v, self.max_delay_steps = k_p, k_v, max_delay_steps
+        self.input_set = paper_input_set() if input_set is None else input_set
+        self.position_channel, self.velocity_channel = position_channel, velocity_channel
+
+    def reset(self, env: Any, seed: int | None) -> None:
+        """Check the scenario (models, channels, spanning trees) and clear the histories."""
+        spec = env.spec_core
+        channels = {c.name: c for c in spec.channels}
+        for name in (self.position_channel, self.velocity_channel):
+            if name not in channels:
+                raise ValueError(
+                    f"lmi_consensus needs channels {self.position_channel!r} and "
+                    f"{self.velocity_channel!r}; scenario {spec.scenario.name!r} has "
+                    f"{', '.join(channels)}"
+                )
+            channels[name].graph.require_spanning_tree(f"lmi_consensus, channel {name!r}")
+        self._groups = {}
+        for group in spec.groups:
+            if group.model.name not in SUPPORTED_MODELS:
+                raise ValueError(
+                    f"lmi_consensus drives {', '.join(SUPPORTED_MODELS)} vehicles; "
+                    f"{', '.join(group.agent_names)} are {group.model.name!r}"
+                )
+            for name in group.agent_names:
+                self._groups[name] = group
+        if spec.formation_rotates:
+            raise ValueError(
+                "lmi_consensus needs world-frame formation offsets (eq. 18 uses constant Δd_i); "
+                f"scenario {spec.scenario.name!r} has a leader-frame formation"
+            )
+        self._formation = spec.formation
+        self._size = action_size(env)
+        self._history: dict[str, deque] = {
+            name: deque(maxlen=self.max_delay_steps + 1) for name in self._groups
+        }
+        self._counts = {
+            "input_set_violations": 0,
+            "projection_active": 0,
+            "stale_dropped": 0,
+            "commands": 0,
+        }
+
+    def _pose_and_rates(self, view: Any) -> np.ndarray:
+        """Own ξ = [pose5, pose-rate5] from the own state."""
+        state = view.state
+        if view.model == "double_integrator_auv":
+            return np.asarray(state, float)
+        group = self._groups[view.agent]
+        model = group.model
+        rates = model.derivative(
+            state[None],
+            np.zeros((1, model.input_dim)),
+            np.zeros((1, model.disturbance_dim)),
+            np.zeros((1, 3)),
+            group.params_nominal,
+            np,
+        )[0, :5]
+        return np.concatenate([state[:5], rates])
+
+    def _consensus(
+        self, view: Any, channel: str, own_history: deque, offsets: np.ndarray, part: slice
+    ) -> np.ndarray:
+        """Σ_j w_ij (ζ_j − ζ_i) − w_0i (ζ_i − ξ_0) on one channel, paired at the delayed step."""
+        held = view.messages[channel]
+        total = np.zeros(5)
+        for sender, payload, age, valid, weight in zip(
+            held.senders, held.payload, held.age_steps, held.valid, held.weights
+        ):
+            if not valid or weight == 0:
+                continue
+            if age > self.max_delay_steps or age >= len(own_history):
+                self._counts["stale_dropped"] += 1
+                continue
+            own = own_history[-1 - int(age)][part] - offsets[view.index][part]
+            if sender == 0:
+                total -= weight * (own - payload[part])
+            else:
+                other = payload[part] - offsets[sender - 1][part]
+                total += weight * (other - own)
+        return total
+
+    def act(self, views: dict[str, Any]) -> dict[str, np.ndarray]:
+        """Eq. (18) for every agent in ``views``."""
+        actions = {}
+        for agent, view in views.items():
+            group = self._groups[agent]
+            xi = self._pose_and_rates(view)
+            history = self._history[agent]
+            history.append(xi)
+            offsets3 = self._formation.offsets(view.t, 0.0, np)
+            offsets = np.concatenate([offsets3, np.zeros((len(offsets3), 7))], axis=1)
+            raw = self.k_p * self._consensus(
+                view, self.position_channel, history, offsets, slice(0, 5)
+            ) + self.k_v * self._consensus(
+                view, self.velocity_channel, history, offsets, slice(5, 10)
+            )
+            command = radial_projection(raw, self.input_set)
+            self._counts["commands"] += 1
+            if not np.allclose(command, raw, rtol=0, atol=1e-12):
+                self._counts["projection_active"] += 1
+            if not self.input_set.contains(command):
+                self._counts["input_set_violations"] += 1
+            if group.model.name == "auv5_full":
+                tau = computed_torque_auv5(
+                    view.state[None], command[None], group.params_nominal, np
+                )[0]
+            else:
+                tau = command
+            action = np.zeros(self._size, dtype=np.float32)
+            action[: tau.size] = np.clip(tau / group.input_limit, -1.0, 1.0)
+            action[-1] = 1.0
+            actions[agent] = action
+        return actions
+
+    def stats(self) -> dict[str, Any]:
+        """Counters of the episode so far."""
+        return dict(self._counts)

@@ -1,0 +1,17 @@
+"""PT-ADRC (SPEC §3): predefined-time formation control of underactuated 5-DOF AUVs.
+
+Components (each small and tested): :mod:`.virtual_point` (eq. (3)–(4)), :mod:`.utabf`
+(eq. (6)–(9)), :mod:`.formation_error` (eq. (10)–(11)), :mod:`.terms` (eq. (15) and the
+predefined-time terms), :mod:`.observers` (FxTD eq. (20), FxESO eq. (24)), :mod:`.ads`
+(eq. (21)–(22)), :mod:`.laws` (eq. (14), (25)); :mod:`.policy` registers the policies
+``pt_adrc``, ``adrc`` and ``fixed_time``.
+"""
+
+from auv_marl.baselines.pt_adrc.policy import (
+    PTADRC,
+    ADRCFormation,
+    FixedTimeFormation,
+    PTADRCFamily,
+)
+
+__all__ = ["ADRCFormation", "FixedTimeFormation", "PTADRC", "PTADRCFamily"]

@@ -1,0 +1,65 @@
+"""Predefined-time auxiliary dynamic system for input saturation (ADS, SPEC §3, eq. (21)–(22)).
+
+With Δτ = τ − τ_c (applied minus commanded input, zero when unsaturated):
+
+    ϖ̇ = −κ₂ ϖ − φ(ϖ) + Δτ − W(ϖ)
+    φ(ϖ) = (e₂ᵀ M̄⁻¹ Δτ + ½ ‖Δτ‖²) ϖ / ‖ϖ‖²   if ‖ϖ‖ ≥ σ,   0 otherwise
+    W(ϖ) = k_pt (β₁ sig^{1−h}(ϖ) + 3^{h/2} β₂ sig^{1+h}(ϖ))
+
+(k_pt = π/(h T_c √(β₁β₂)); signs reconstructed so that ϖᵀφ cancels the cross term
+e₂ᵀ M̄⁻¹ Δτ in V̇₂ of eq. (23) when ‖ϖ‖ ≥ σ). ϖ enters the command law (25) as +κ_S ϖ: when
+the command saturates high, Δτ < 0 drives ϖ < 0 and pulls the command back (anti-windup).
+Forward Euler with ``substeps`` sub-steps, Δτ and e₂ held.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from auv_marl.baselines.pt_adrc.terms import pt_term
+
+
+class AuxiliarySystem:
+    """ADS state ϖ (3,) of one agent.
+
+    Args:
+        kappa2: κ₂ > 0 (Table 4: 1).
+        sigma: σ > 0, switching radius of φ (Table 4: 20).
+        pt_gain: k_pt of W (0 gives the plain linear ADS, used by the ADRC comparator).
+        h: Exponent of W.
+        beta1: β₁ of W.
+        beta2: β₂ of W.
+        inv_mass: (3,) nominal M̄⁻¹ diagonal.
+        substeps: Euler sub-steps per control step.
+
+    """
+
+    def __init__(self, kappa2: float, sigma: float, pt_gain: float, h: float, beta1: float,
+                 beta2: float, inv_mass: np.ndarray, substeps: int = 2) -> None:
+        self.kappa2, self.sigma, self.pt_gain = kappa2, sigma, pt_gain
+        self.h, self.beta1, self.beta2 = h, beta1, beta2
+        self.inv_mass = np.asarray(inv_mass, dtype=float)
+        self.substeps = substeps
+        self.state = np.zeros(3)
+
+    def reset(self) -> None:
+        """ϖ = 0."""
+        self.state = np.zeros(3)
+
+    def rate(self, varpi: np.ndarray, delta_tau: np.ndarray, e2: np.ndarray) -> np.ndarray:
+        """ϖ̇ of eq. (21)."""
+        norm2 = float(varpi @ varpi)
+        if norm2 >= self.sigma**2:
+            coupling = float(e2 @ (self.inv_mass * delta_tau)) + 0.5 * float(delta_tau @ delta_tau)
+            phi = coupling * varpi / norm2
+        else:
+            phi = np.zeros(3)
+        w = self.pt_gain * pt_term(varpi, self.h, self.beta1, self.beta2)
+        return -self.kappa2 * varpi - phi + delta_tau - w
+
+    def update(self, delta_tau: np.ndarray, e2: np.ndarray, dt: float) -> np.ndarray:
+        """Advance ϖ by ``dt``; return the new ϖ."""
+        h = dt / self.substeps
+        for _ in range(self.substeps):
+            self.state = self.state + h * self.rate(self.state, delta_tau, e2)
+        return self.state.copy()

@@ -1,0 +1,123 @@
+"""Fixed-time tracking differentiator and fixed-time extended state observer (SPEC §3).
+
+FxTD, eq. (20) (signs reconstructed as the standard fixed-time TD):
+
+    φ̇₁ = −λ₁ sig^{p₁}(φ₁ − α) − λ₂ sig^{q₁}(φ₁ − α) + φ₂
+    φ̇₂ = −λ₃ sig^{p₂}(φ₁ − α) − λ₄ sig^{q₂}(φ₁ − α),   p₂ = p₁/(2 − p₁), q₂ = 2q₁ − 1
+
+φ₁ → α, φ₂ → α̇ (used in the command law instead of differentiating α, Remark 3).
+
+FxESO, eq. (24), for x₂ = ν̄ with ẋ₂ = F + M̄⁻¹ τ̄ (F: lumped unknown dynamics, M̄ nominal):
+
+    x̂̇₂ = F̂ + M̄⁻¹ τ̄ − K₁ sig^{ς₁}(x̃) − K₂ sig^{ς₂}(x̃),          x̃ = x̂₂ − x₂
+    F̂̇  = −K₃ sig^{2ς₁−1}(x̃) − K₄ sig^{2ς₂−1}(x̃) − K₀ sign(x̃)
+
+(the printed "F_i" in the first line is F̂_i; signs reconstructed). Both are discretized by
+forward Euler with ``substeps`` sub-steps per control step, the input held (zero-order hold).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from auv_marl.baselines.pt_adrc.terms import sig
+
+
+@dataclass(frozen=True)
+class TDGains:
+    """FxTD gains (Table 4): λ₁..λ₄ = 1, 4, 8, 24; p₁ = 5/7, q₁ = 5/3 (p₂ = 5/9, q₂ = 7/3)."""
+
+    lam1: float = 1.0
+    lam2: float = 4.0
+    lam3: float = 8.0
+    lam4: float = 24.0
+    p1: float = 5.0 / 7.0
+    q1: float = 5.0 / 3.0
+
+    @property
+    def p2(self) -> float:
+        """p₂ = p₁ / (2 − p₁)."""
+        return self.p1 / (2.0 - self.p1)
+
+    @property
+    def q2(self) -> float:
+        """q₂ = 2 q₁ − 1."""
+        return 2.0 * self.q1 - 1.0
+
+
+class FixedTimeTD:
+    """FxTD of eq. (20) for a vector signal α (state φ₁, φ₂)."""
+
+    def __init__(self, gains: TDGains, dim: int = 3, substeps: int = 4) -> None:
+        self.gains, self.substeps = gains, substeps
+        self.phi1 = np.zeros(dim)
+        self.phi2 = np.zeros(dim)
+
+    def reset(self, alpha: np.ndarray) -> None:
+        """Start at φ₁ = α, φ₂ = 0 (no initial peaking)."""
+        self.phi1 = np.array(alpha, dtype=float)
+        self.phi2 = np.zeros_like(self.phi1)
+
+    def update(self, alpha: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """Advance by ``dt`` with α held; return (φ₁, φ₂) ≈ (α, α̇)."""
+        g = self.gains
+        h = dt / self.substeps
+        for _ in range(self.substeps):
+            err = self.phi1 - alpha
+            d1 = -g.lam1 * sig(err, g.p1) - g.lam2 * sig(err, g.q1) + self.phi2
+            d2 = -g.lam3 * sig(err, g.p2) - g.lam4 * sig(err, g.q2)
+            self.phi1 = self.phi1 + h * d1
+            self.phi2 = self.phi2 + h * d2
+        return self.phi1.copy(), self.phi2.copy()
+
+
+@dataclass(frozen=True)
+class ESOGains:
+    """FxESO gains (Table 4): K₁ = K₂ = 1, K₃ = K₄ = 10, K₀ = 0.8, ς₁ = 0.72, ς₂ = 1.39."""
+
+    k0: float = 0.8
+    k1: float = 1.0
+    k2: float = 1.0
+    k3: float = 10.0
+    k4: float = 10.0
+    s1: float = 0.72
+    s2: float = 1.39
+
+
+class FixedTimeESO:
+    """FxESO of eq. (24): estimates x₂ = ν̄ and the lumped dynamics F (nominal M̄ only)."""
+
+    def __init__(self, gains: ESOGains, inv_mass: np.ndarray, substeps: int = 1) -> None:
+        self.gains, self.substeps = gains, substeps
+        self.inv_mass = np.asarray(inv_mass, dtype=float)
+        self.x_hat = np.zeros_like(self.inv_mass)
+        self.f_hat = np.zeros_like(self.inv_mass)
+
+    def reset(self, x2: np.ndarray) -> None:
+        """x̂₂ = x₂, F̂ = 0."""
+        self.x_hat = np.array(x2, dtype=float)
+        self.f_hat = np.zeros_like(self.x_hat)
+
+    @property
+    def error(self) -> np.ndarray:
+        """Last x̃ = x̂₂ − x₂ (after :meth:`correct`)."""
+        return self._x_tilde
+
+    def predict(self, x2: np.ndarray, tau: np.ndarray, dt: float) -> None:
+        """Advance (x̂₂, F̂) over one step from the measurement x₂ and applied input τ̄."""
+        g = self.gains
+        h = dt / self.substeps
+        for _ in range(self.substeps):
+            xt = self.x_hat - x2
+            dx = (self.f_hat + self.inv_mass * tau - g.k1 * sig(xt, g.s1) - g.k2 * sig(xt, g.s2))
+            df = (-g.k3 * sig(xt, 2 * g.s1 - 1) - g.k4 * sig(xt, 2 * g.s2 - 1)
+                  - g.k0 * np.sign(xt))
+            self.x_hat = self.x_hat + h * dx
+            self.f_hat = self.f_hat + h * df
+
+    def correct(self, x2: np.ndarray) -> np.ndarray:
+        """Record the new measurement; return F̂."""
+        self._x_tilde = self.x_hat - x2
+        return self.f_hat.copy()

@@ -1,0 +1,193 @@
+"""PT-ADRC formation policies: ``pt_adrc`` (proposed), ``adrc`` and ``fixed_time`` (SPEC §3).
+
+All three act on LocalViews only: own state, held ``state``-channel messages of the
+in-neighbours (node 0 = the virtual leader, for pinned agents), the formation design
+δ_i(t) and the *nominal* WL-2 inertia M̄ = diag(m11, m55, m66); the lumped unknown dynamics
+(Coriolis, damping, restoring, the disturbance, any model error) are left to the FxESO.
+They transmit their state every step.
+
+Parameters (Table 4) are the defaults; ``t_c=None`` takes ``T_c`` from the scenario's
+``baseline:`` mapping (6 s in ``pt_adrc_spiral_dive``). The output bounds default to the
+paper's time-varying tube (:class:`~auv_marl.baselines.pt_adrc.utabf.SinusoidalBounds`,
+docs/baselines/pt_adrc.md); ``bounds=UNBOUNDED`` runs the unconstrained case (Remark 1).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from auv_marl.baselines.policy import action_size, register_policy
+from auv_marl.baselines.pt_adrc.agent import AgentController, ControllerConfig
+from auv_marl.baselines.pt_adrc.laws import LawGains
+from auv_marl.baselines.pt_adrc.observers import ESOGains, TDGains
+from auv_marl.baselines.pt_adrc.terms import pt_gain
+from auv_marl.baselines.pt_adrc.utabf import SinusoidalBounds
+from auv_marl.baselines.pt_adrc.virtual_point import virtual_point
+
+VARIANTS = ("pt_adrc", "fixed_time", "adrc")
+
+
+class PTADRCFamily:
+    """Shared implementation of the three formation laws (see ``laws.py`` for the variants).
+
+    Args:
+        variant: ``"pt_adrc"``, ``"fixed_time"`` or ``"adrc"``.
+        t_c: T_c [s] (None: the scenario's ``baseline.T_c``, else 6).
+        ell: Virtual-point distance ℓ [m] (not printed in the paper; 2 m, see the docs).
+        bounds: UTABF output bounds.
+        kappa1: κ₁ (None: 2, ADRC 9).
+        kappa3: κ₃ (None: 4, ADRC 14).
+        h: Exponent h (1/11).
+        beta1: β₁ (1).
+        beta2: β₂ (9).
+        epsilon1: ε₁ (0.02).
+        kappa_s: κ_S (0.1).
+        ads_kappa2: κ₂ (1).
+        ads_sigma: σ (20).
+        td: FxTD gains.
+        eso: FxESO gains.
+
+    """
+
+    def __init__(self, variant: str = "pt_adrc", t_c: float | None = None, ell: float = 2.0,
+                 bounds: SinusoidalBounds | None = None, kappa1: float | None = None,
+                 kappa3: float | None = None, h: float = 1.0 / 11.0, beta1: float = 1.0,
+                 beta2: float = 9.0, epsilon1: float = 0.02, kappa_s: float = 0.1,
+                 ads_kappa2: float = 1.0, ads_sigma: float = 20.0,
+                 td: TDGains | None = None, eso: ESOGains | None = None) -> None:
+        if variant not in VARIANTS:
+            raise ValueError(f"variant: expected one of {VARIANTS}, got {variant!r}")
+        if not ell > 0:
+            raise ValueError(f"ell: expected > 0, got {ell}")
+        self.name = variant
+        self.variant, self.t_c, self.ell = variant, t_c, ell
+        self.bounds = SinusoidalBounds() if bounds is None else bounds
+        adrc = variant == "adrc"
+        self.kappa1 = (9.0 if adrc else 2.0) if kappa1 is None else kappa1
+        self.kappa3 = (14.0 if adrc else 4.0) if kappa3 is None else kappa3
+        self.h, self.beta1, self.beta2, self.epsilon1 = h, beta1, beta2, epsilon1
+        self.kappa_s, self.ads_kappa2, self.ads_sigma = kappa_s, ads_kappa2, ads_sigma
+        self.td_gains = TDGains() if td is None else td
+        self.eso_gains = ESOGains() if eso is None else eso
+        self._agents: dict[str, AgentController] = {}
+        self._transmissions = 0
+        self._saturated = 0
+        self._inputs = 0
+
+    # ------------------------------------------------------------------ protocol
+    def reset(self, env: Any, seed: int | None) -> None:
+        """Bind to ``env``; raise ValueError if it is not a leader-pinned auv5 formation."""
+        del seed
+        spec = env.spec_core
+        for group in spec.groups:
+            if group.model.name != "auv5":
+                raise ValueError(
+                    f"{self.name}: needs underactuated 5-DOF AUVs (model 'auv5', inputs "
+                    f"[tau_u, tau_q, tau_r]); group {group.agent_names} has model "
+                    f"{group.model.name!r}"
+                )
+        names = [c.name for c in spec.channels]
+        if "state" not in names:
+            raise ValueError(f"{self.name}: needs a 'state' channel (scenario has {names})")
+        channel = spec.channels[names.index("state")]
+        if not np.any(np.asarray(channel.graph.pinning) > 0):
+            raise ValueError(f"{self.name}: needs leader information: no follower is pinned "
+                             "to the leader (node 0) on channel 'state'")
+        channel.graph.require_spanning_tree(
+            f"{self.name}: needs a directed spanning tree rooted at the leader (Assumption 2); "
+            "channel 'state'")
+        t_c = self.t_c
+        if t_c is None:
+            t_c = float((env.scenario.baseline or {}).get("T_c", 6.0))
+        self.t_c_used = t_c
+        k_pt = pt_gain(self.h, t_c, self.beta1, self.beta2)
+        k_law = {"pt_adrc": k_pt, "fixed_time": 1.0, "adrc": 0.0}[self.variant]
+        gains = LawGains(k_virtual=k_law, k_command=k_law, h=self.h, beta1=self.beta1,
+                         beta2=self.beta2, epsilon1=self.epsilon1, kappa1=self.kappa1,
+                         kappa3=self.kappa3, kappa_s=self.kappa_s)
+        self._formation = spec.formation
+        self._dt = spec.dt
+        self._size = action_size(env)
+        self._agents = {}
+        views = env.local_views()
+        for group in spec.groups:
+            p = group.params_nominal
+            config = ControllerConfig(
+                gains=gains, td=self.td_gains, eso=self.eso_gains, ads_kappa2=self.ads_kappa2,
+                ads_sigma=self.ads_sigma, ads_gain=k_law, ell=self.ell, bounds=self.bounds,
+                mass=np.array([p.m11, p.m55, p.m66], float),
+                limit=np.asarray(group.input_limit, float), dt=spec.dt,
+            )
+            for name in group.agent_names:
+                view = views[name]
+                offset = self._offsets(view.t)[0][view.index]
+                x1 = virtual_point(view.state, self.ell) - offset
+                if np.any(self.bounds.violated(x1, view.t)):
+                    lower, upper = self.bounds.interval(view.t)
+                    raise ValueError(
+                        f"{self.name}: agent {name!r} starts outside the output bounds "
+                        f"(x_1 = {np.round(x1, 3).tolist()}, bounds {lower.tolist()} .. "
+                        f"{upper.tolist()}); the UTABF needs x_1(0) inside (Theorem 1)"
+                    )
+                self._agents[name] = AgentController(config, spec.formation, view.index)
+        self._transmissions = self._saturated = self._inputs = 0
+
+    def _offsets(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """δ(t) (n, 3) and δ̇(t) (n, 3) of the (shared) formation design."""
+        return (np.asarray(self._formation.offsets(t, 0.0, np)),
+                np.asarray(self._formation.offset_rates(t, 0.0, 0.0, np)))
+
+    def act(self, views: dict[str, Any]) -> dict[str, np.ndarray]:
+        """τ / input_limit per agent (zero-padded), and transmit every step."""
+        actions = {}
+        offsets = offset_rates = None
+        for agent in sorted(views):
+            view = views[agent]
+            if offsets is None:
+                offsets, offset_rates = self._offsets(view.t)
+            ctrl = self._agents[agent]
+            tau = ctrl.step(view, offsets, offset_rates)
+            action = np.zeros(self._size, dtype=np.float32)
+            scaled = tau / ctrl.cfg.limit
+            action[:3] = scaled
+            action[-1] = 1.0
+            self._transmissions += 1
+            self._saturated += int(np.any(np.abs(scaled) >= 1.0 - 1e-9))
+            self._inputs += 1
+            actions[agent] = action
+        return actions
+
+    def stats(self) -> dict[str, Any]:
+        """Transmissions and the fraction of agent-steps with a saturated input."""
+        return {"transmissions": self._transmissions,
+                "saturated_fraction": self._saturated / max(self._inputs, 1)}
+
+    def diagnostics(self) -> dict[str, dict[str, np.ndarray]]:
+        """Per agent, the last internal signals (e1, e2, α, F̂, x̃, ϖ, τ_c) — for evaluation."""
+        return {name: dict(ctrl.diag) for name, ctrl in self._agents.items()}
+
+
+@register_policy("pt_adrc")
+class PTADRC(PTADRCFamily):
+    """Proposed predefined-time ADRC formation law (eqs. (14), (20)–(25))."""
+
+    def __init__(self, **params: Any) -> None:
+        super().__init__(variant="pt_adrc", **params)
+
+
+@register_policy("fixed_time")
+class FixedTimeFormation(PTADRCFamily):
+    """Fixed-time comparator ([53] in the paper): the PT law with the π/(h T_c√(β₁β₂)) factor 1."""
+
+    def __init__(self, **params: Any) -> None:
+        super().__init__(variant="fixed_time", **params)
+
+
+@register_policy("adrc")
+class ADRCFormation(PTADRCFamily):
+    """Plain ADRC comparator ([49] in the paper): linear laws with κ₁ = 9, κ₃ = 14."""
+
+    def __init__(self, **params: Any) -> None:
+        super().__init__(variant="adrc", **params)

@@ -1,0 +1,163 @@
+"""Train shared event-trigger (or control) policies with PPO (stable-baselines3).
+
+``auv-marl train CONFIG`` reads a :class:`TrainConfig` YAML (``configs/train/``) and trains
+one PPO policy shared by all agents of the team (parameter sharing), through either
+
+- ``adapter: jax`` — :class:`~auv_marl.training.jax_vec_env.JaxFormationVecEnv`: every agent
+  of every batched JAX env copy is one row; in trigger mode the base controller runs inside
+  the jitted step (the pure ``kinematic_formation_controls`` law), or
+- ``adapter: supersuit`` — the standard PettingZoo route: SuperSuit's
+  ``pettingzoo_env_to_vec_env_v1`` + ``concat_vec_envs_v1`` over FormationEnv.
+
+Outputs in ``log_dir``: TensorBoard logs, ``monitor.csv`` (episode returns: the learning
+curve), ``checkpoints/ppo_<steps>_steps.zip`` every ``checkpoint_every`` steps, ``final.zip``.
+``resume`` continues from a checkpoint: the step count, learning-rate schedule and logs go
+on from where it stopped.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from auv_marl.config import ConfigError, from_mapping
+
+
+@dataclass(frozen=True)
+class PPOConfig:
+    """PPO hyper-parameters (SB3 names)."""
+
+    learning_rate: float = 3e-4
+    n_steps: int = 64  # steps per row per rollout (rows = envs × agents)
+    batch_size: int = 2048
+    n_epochs: int = 5
+    gamma: float = 0.97
+    gae_lambda: float = 0.95
+    clip_range: float = 0.2
+    ent_coef: float = 0.01
+    net_arch: tuple[int, ...] = (64, 64)
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """One training run."""
+
+    scenario: str = "training_small"
+    action_mode: str = "trigger"  # "trigger" (Discrete transmit decision) or "control"
+    adapter: str = "jax"  # "jax" (native batched VecEnv) or "supersuit"
+    engine: str = "sb3"  # only "sb3" in this release
+    n_envs: int = 128
+    total_timesteps: int = 1_000_000
+    seed: int = 0
+    checkpoint_every: int = 200_000
+    log_dir: str = "runs/trigger_training_small"
+    ppo: PPOConfig = PPOConfig()
+    overrides: dict = field(default_factory=dict)  # scenario overrides
+
+    def __post_init__(self) -> None:
+        if self.action_mode not in ("trigger", "control"):
+            raise ValueError(f"action_mode: expected trigger or control, got {self.action_mode!r}")
+        if self.adapter not in ("jax", "supersuit"):
+            raise ValueError(f"adapter: expected jax or supersuit, got {self.adapter!r}")
+        if self.engine != "sb3":
+            raise ValueError(
+                f"engine: only 'sb3' is available in this release, got {self.engine!r} "
+                "(Ray RLlib training is not implemented yet)"
+            )
+        for name in ("n_envs", "total_timesteps", "checkpoint_every"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"{name}: expected >= 1, got {getattr(self, name)}")
+
+
+def load_train_config(path: str | Path, **overrides: Any) -> TrainConfig:
+    """Load a TrainConfig YAML (bundled name under configs/train/ or a path)."""
+    candidate = Path(path)
+    if not candidate.exists():
+        bundled = Path(__file__).resolve().parent.parent / "configs" / "train" / f"{path}.yaml"
+        if not bundled.exists():
+            raise ConfigError(f"train config {str(path)!r}: no such file or bundled config")
+        candidate = bundled
+    with open(candidate, encoding="utf-8") as handle:
+        data = yaml.safe_load(handle) or {}
+    try:
+        config = from_mapping(TrainConfig, data, "")
+        return dataclasses.replace(config, **overrides) if overrides else config
+    except (ConfigError, ValueError, TypeError) as error:
+        raise ConfigError(f"{candidate}: {error}") from error
+
+
+def make_vec_env(config: TrainConfig):
+    """The training VecEnv of ``config`` (rows = agents of all env copies)."""
+    from stable_baselines3.common.vec_env import VecMonitor
+
+    if config.adapter == "jax":
+        from auv_marl.baselines.formation_pd import kinematic_formation_controls
+        from auv_marl.training.jax_vec_env import JaxFormationVecEnv
+
+        base = kinematic_formation_controls if config.action_mode == "trigger" else None
+        vec = JaxFormationVecEnv(config.scenario, n_envs=config.n_envs, seed=config.seed,
+                                 action_mode=config.action_mode, base_controls=base,
+                                 **config.overrides)
+    else:
+        vec = supersuit_vec_env(config.scenario, config.n_envs, config.action_mode,
+                                config.seed, **config.overrides)
+    return VecMonitor(vec, filename=str(Path(config.log_dir) / "monitor.csv"))
+
+
+def supersuit_vec_env(scenario: str, n_envs: int, action_mode: str, seed: int,
+                      **overrides: Any):
+    """FormationEnv through SuperSuit's standard PettingZoo → SB3 route."""
+    import supersuit as ss
+
+    import auv_marl
+
+    env = auv_marl.make_env(scenario, action_mode=action_mode, **overrides)
+    vec = ss.pettingzoo_env_to_vec_env_v1(env)
+    vec = ss.concat_vec_envs_v1(vec, n_envs, num_cpus=0, base_class="stable_baselines3")
+    # SuperSuit's SB3VecEnvWrapper.seed() calls a missing ConcatVecEnv.seed(); seed the inner
+    # envs through a seeded reset instead (their RNGs then carry on deterministically).
+    vec.venv.reset(seed=seed)
+    return vec
+
+
+def train(config: TrainConfig, resume: str | None = None, device: str = "auto",
+          progress: bool = True) -> Path:
+    """Train PPO on ``config``; returns the path of the final model.
+
+    Args:
+        config: The run.
+        resume: Checkpoint (.zip) to continue from (step count and schedules continue).
+        device: Torch device ("auto", "cpu", "cuda").
+        progress: Show a progress bar (tqdm + rich).
+    """
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.callbacks import CheckpointCallback
+
+    log_dir = Path(config.log_dir)
+    log_dir.mkdir(parents=True, exist_ok=True)
+    vec = make_vec_env(config)
+    ppo = config.ppo
+    if resume is not None:
+        model = PPO.load(resume, env=vec, device=device)
+    else:
+        model = PPO(
+            "MlpPolicy", vec, learning_rate=ppo.learning_rate, n_steps=ppo.n_steps,
+            batch_size=ppo.batch_size, n_epochs=ppo.n_epochs, gamma=ppo.gamma,
+            gae_lambda=ppo.gae_lambda, clip_range=ppo.clip_range, ent_coef=ppo.ent_coef,
+            policy_kwargs={"net_arch": list(ppo.net_arch)}, seed=config.seed,
+            tensorboard_log=str(log_dir / "tb"), device=device, verbose=0,
+        )
+    checkpoint = CheckpointCallback(
+        save_freq=max(config.checkpoint_every // vec.num_envs, 1),
+        save_path=str(log_dir / "checkpoints"), name_prefix="ppo",
+    )
+    model.learn(total_timesteps=config.total_timesteps, callback=checkpoint,
+                reset_num_timesteps=resume is None, progress_bar=progress,
+                tb_log_name="ppo")
+    final = log_dir / "final.zip"
+    model.save(final)
+    return final

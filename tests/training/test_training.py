@@ -1,0 +1,104 @@
+"""Tiny end-to-end training runs: the native JAX VecEnv, SuperSuit route, PPO, resume."""
+
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+from stable_baselines3 import PPO  # noqa: E402
+
+import auv_marl  # noqa: E402
+from auv_marl.baselines.formation_pd import kinematic_formation_controls  # noqa: E402
+from auv_marl.training.jax_vec_env import JaxFormationVecEnv  # noqa: E402
+from auv_marl.training.train import (  # noqa: E402
+    PPOConfig,
+    TrainConfig,
+    load_train_config,
+    supersuit_vec_env,
+    train,
+)
+
+
+def _vec(n_envs=2, max_steps=6):
+    return JaxFormationVecEnv("training_small", n_envs=n_envs, seed=0, action_mode="trigger",
+                              base_controls=kinematic_formation_controls, max_steps=max_steps)
+
+
+def test_jax_vec_env_rows_truncation_and_terminal_observation():
+    vec = _vec()
+    obs = vec.reset()
+    assert vec.num_envs == 2 * 3 and obs.shape == (6, vec.observation_space.shape[0])
+    for step in range(6):
+        vec.step_async(np.ones(6, dtype=int))
+        obs, rewards, dones, infos = vec.step_wait()
+        assert rewards.shape == (6,) and np.all(np.isfinite(rewards))
+        if step < 5:
+            assert not dones.any()
+    assert dones.all(), "max_steps=6 truncates every copy at the 6th step"
+    for info in infos:
+        assert info["TimeLimit.truncated"] is True, "a timeout must bootstrap"
+        assert info["terminal_observation"].shape == obs.shape[1:]
+    assert not np.allclose(infos[0]["terminal_observation"], obs[0]), "next obs is the reset one"
+
+
+def test_jax_vec_env_team_reward_is_shared_and_transmission_matters():
+    vec = _vec(max_steps=200)
+    vec.reset()
+    totals = {}
+    for value in (0, 1):
+        vec.seed(3)
+        vec.reset()
+        total = np.zeros(6)
+        for _ in range(120):
+            vec.step_async(np.full(6, value))
+            total += vec.step_wait()[1]
+        totals[value] = total
+    shared = totals[1].reshape(2, 3)
+    assert np.allclose(shared, shared[:, :1]), "team_share = 1: every agent gets the team reward"
+    assert totals[1].sum() > totals[0].sum(), "never transmitting must cost formation accuracy"
+
+
+def test_ppo_trains_saves_and_resumes_step_count(tmp_path):
+    config = TrainConfig(n_envs=2, total_timesteps=192, checkpoint_every=96,
+                         log_dir=str(tmp_path), ppo=PPOConfig(n_steps=16, batch_size=48,
+                                                              n_epochs=1),
+                         overrides={"max_steps": 20})
+    final = train(config, progress=False)
+    assert final.exists() and (tmp_path / "monitor.csv").exists()
+    assert sorted(p.name for p in (tmp_path / "checkpoints").iterdir())
+    model = PPO.load(final)
+    assert model.num_timesteps == 192
+    resumed = train(config, resume=str(final), progress=False)
+    assert PPO.load(resumed).num_timesteps == 384, "resume continues the step count"
+
+
+def test_supersuit_route_steps_formation_env():
+    vec = supersuit_vec_env("training_small", 2, "trigger", seed=0, max_steps=10)
+    obs = vec.reset()
+    assert obs.shape[0] == 2 * 3
+    obs, rewards, dones, infos = vec.step(np.ones(6, dtype=int))
+    assert rewards.shape == (6,) and np.all(np.isfinite(rewards))
+
+
+def test_bundled_train_config_loads_and_rejects_unknown_keys(tmp_path):
+    config = load_train_config("trigger_training_small")
+    assert config.scenario == "training_small" and config.action_mode == "trigger"
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("scenario: training_small\nlearning_rat: 0.1\n")
+    with pytest.raises(ValueError, match=r"bad\.yaml.*learning_rat"):
+        load_train_config(bad)
+
+
+def test_learned_trigger_policy_runs_in_formation_env(tmp_path):
+    from auv_marl.cli import run_episode
+    from auv_marl.training.learned import LearnedTrigger
+
+    config = TrainConfig(n_envs=2, total_timesteps=64, log_dir=str(tmp_path),
+                         ppo=PPOConfig(n_steps=16, batch_size=32, n_epochs=1))
+    final = train(config, progress=False)
+    env = auv_marl.make_env("training_small", max_steps=15)
+    metrics = run_episode(env, LearnedTrigger(final), seed=1)
+    assert metrics["steps"] == 15
+    assert metrics["transmissions"] == metrics["policy_stats"]["trigger_transmissions"]
+    with pytest.raises(ValueError, match="does not exist"):
+        LearnedTrigger(tmp_path / "missing.zip")

@@ -1,0 +1,52 @@
+"""Scripted broadcast triggers and the trigger comparison."""
+
+import math
+
+import pytest
+
+import auv_marl
+from auv_marl.baselines.broadcast_triggers import TriggeredPolicy, parse_trigger
+from auv_marl.cli import run_episode
+from auv_marl.evaluation.triggers import dominated_by, evaluate
+
+
+def _run(trigger, seed=5, steps=120):
+    env = auv_marl.make_env("training_small", max_steps=steps)
+    return run_episode(env, TriggeredPolicy(trigger), seed)
+
+
+def test_periodic_trigger_rate_is_exact():
+    metrics = _run("periodic:4")
+    assert metrics["transmission_rate"] == pytest.approx(0.25, abs=1 / 120)
+    assert _run("always")["transmission_rate"] == 1.0
+
+
+def test_deviation_trigger_saves_messages_at_small_accuracy_cost():
+    always, et = _run("always"), _run("et:0.1")
+    assert et["transmission_rate"] < 0.4 * always["transmission_rate"]
+    assert et["formation_rmse"] < 1.2 * always["formation_rmse"]
+    silent = _run("periodic:1000")
+    assert silent["formation_rmse"] > 1.5 * always["formation_rmse"], (
+        "without broadcasts the chain's downstream agents must lose the leader"
+    )
+
+
+def test_trigger_specs_are_validated():
+    assert parse_trigger("et:0.2") == ("deviation", 0.2)
+    for bad in ("periodic:0", "et:-1", "sometimes"):
+        with pytest.raises(ValueError, match="trigger"):
+            parse_trigger(bad)
+
+
+def test_evaluate_reports_confidence_intervals_and_domination():
+    result = evaluate("training_small", ["always", "periodic:2"], episodes=2, seed=0)
+    for name in ("always", "periodic:2"):
+        r = result["triggers"][name]
+        assert r["episodes"] == 2 and math.isfinite(r["formation_rmse"]["ci95"])
+    fake = {
+        "a": {"transmission_rate": {"mean": 0.5, "ci95": 0.01},
+              "formation_rmse": {"mean": 2.0, "ci95": 0.01}},
+        "b": {"transmission_rate": {"mean": 0.2, "ci95": 0.01},
+              "formation_rmse": {"mean": 1.0, "ci95": 0.01}},
+    }
+    assert dominated_by(fake) == {"a": ["b"], "b": []}
