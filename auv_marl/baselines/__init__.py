@@ -8,6 +8,9 @@ policy                    what                                                  
 ========================  ============================================================  =======
 zero, random              no input / uniform random actions                             –
 formation_pd              per-model formation-keeping law (built-in base controller)    –
+empc, mpc                 event-triggered / time-triggered distributed MPC (CasADi)     SPEC §1
+backstepping,             kinematic backstepping (k_xy = 3, k_z = k_φ = 6)              SPEC §1
+backstepping_saturated
 triggered                 any base policy + scripted broadcast trigger                  –
 lmi_consensus             delayed dual-topology consensus with S_U (eq. 18)             SPEC §2
 pt_adrc, adrc, fixed_time predefined-time ADRC formation control and comparators        SPEC §3
@@ -21,24 +24,29 @@ coop_path_following       γ-coordination with event-triggered communication    
 """
 
 from auv_marl.baselines import (
+    backstepping,
     broadcast_triggers,
     cbf,
     consensus,
     drpsc,
+    empc,
     formation_pd,
     go_to_goal,
     lyapunov,
     path_following,
     pt_adrc,
+    triggers,
 )
 from auv_marl.baselines.policy import Policy, list_policies, make_policy, register_policy
 
 __all__ = [
     "Policy",
+    "backstepping",
     "broadcast_triggers",
     "cbf",
     "consensus",
     "drpsc",
+    "empc",
     "formation_pd",
     "go_to_goal",
     "list_policies",
@@ -47,4 +55,5 @@ __all__ = [
     "path_following",
     "pt_adrc",
     "register_policy",
+    "triggers",
 ]

@@ -11,7 +11,11 @@ max_steps: 400
 seed: 0
 leader:
   kind: vehicle
-  reference: {type: line, start: [1.0, 1.0, 5.0], velocity: [1.0, 1.0, 0.55], heading: 0.7853981633974483}
+  # Leader path changed by the EMPC baseline (docs/baselines/empc.md, "Scenario B path"): the
+  # earlier line (1, 1, 5) + t (1, 1, 0.55) kept every formation slot >= 4 m from every
+  # obstacle, so nothing had to be avoided. This line keeps the leader >= 1.7 m clear while
+  # the followers' slots cut through both spheres (signed distance down to -0.54 m).
+  reference: {type: line, start: [0.0, 0.0, 8.0], velocity: [0.8, 1.2, 0.7], heading: 0.982793723247329}
   initial_pose: [1.0, 1.0, 5.0, 0.0]
   gain: 1.0
   max_speed: 2.0

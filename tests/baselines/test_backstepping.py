@@ -1,0 +1,39 @@
+"""Backstepping comparator (SPEC §1): unsaturated violates the bounds, saturated does not."""
+
+import numpy as np
+import pytest
+
+import auv_marl
+from auv_marl.baselines import make_policy
+from auv_marl.baselines.backstepping import unbounded_env
+from auv_marl.cli import run_episode
+
+STEPS = 40
+
+
+def test_unsaturated_violates_speed_limits_and_converges():
+    env = unbounded_env("empc_obstacle_free")
+    m = run_episode(env, make_policy("backstepping"), 0, steps=STEPS)
+    assert sum(m["policy_stats"]["speed_violations"].values()) > 5
+    assert max(m["policy_stats"]["peak_bound_ratio"].values()) > 3.0  # far beyond a = 2 m/s
+    assert m["final_formation_error"] < 0.5
+
+
+def test_saturated_respects_bounds():
+    env = auv_marl.make_env("empc_obstacle_free")
+    m = run_episode(env, make_policy("backstepping_saturated"), 0, steps=STEPS)
+    assert sum(m["policy_stats"]["speed_violations"].values()) == 0
+    applied = np.concatenate(env.core_state.applied)
+    assert np.all(np.abs(applied) <= np.array([2.0, 2.0, 2.0, 1.0]) + 1e-9)
+
+
+def test_zero_policy_does_not_converge():
+    env = auv_marl.make_env("empc_obstacle_free")
+    m = run_episode(env, make_policy("zero"), 0, steps=STEPS)
+    assert m["final_formation_error"] >= 0.5
+
+
+def test_rejects_wrong_model():
+    env = auv_marl.make_env("pt_adrc_spiral_dive")
+    with pytest.raises(ValueError, match="kinematic_auv"):
+        make_policy("backstepping", env)
