@@ -149,6 +149,10 @@ def _print_metrics(metrics: dict[str, Any]) -> None:
         print(f"  {key:28s} {text}")
     lengths = metrics["path_length"]
     print(f"  {'path_length [m]':28s} " + ", ".join(f"{k} {v:.2f}" for k, v in lengths.items()))
+    stats = {k: v for k, v in metrics.get("policy_stats", {}).items() if np.isscalar(v)}
+    if stats:
+        print(f"  {'policy stats':28s} " + ", ".join(
+            f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}" for k, v in stats.items()))
     if metrics["numerical_failure"]:
         print(f"  numerical failure: {metrics['numerical_failure']}")
 

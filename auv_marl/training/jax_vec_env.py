@@ -55,7 +55,7 @@ class JaxFormationVecEnv(VecEnv):
         self._seed = seed
 
     def _rows(self, array: Any) -> np.ndarray:
-        array = np.asarray(array)
+        array = np.array(array)  # a writable copy (torch refuses read-only buffers)
         return array.reshape((self.num_envs,) + array.shape[2:])
 
     def reset(self) -> np.ndarray:
