@@ -240,7 +240,12 @@ def main(argv: list[str] | None = None) -> int:
 
     if args.steps is not None and args.steps < 1:
         parser.error(f"--steps must be >= 1, got {args.steps}")
-    env = auv_marl.make_env(args.scenario, render_mode="rgb_array" if args.video else None)
+    from auv_marl.config import ConfigError
+
+    try:
+        env = auv_marl.make_env(args.scenario, render_mode="rgb_array" if args.video else None)
+    except ConfigError as error:
+        parser.error(str(error))
     seed = env.scenario.seed if args.seed is None else args.seed
     policy = make_policy(args.policy)
     frames: list | None = [] if args.video else None

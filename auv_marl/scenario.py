@@ -318,10 +318,15 @@ def load_scenario(name_or_path: str | Path | Scenario, **overrides: Any) -> Scen
 
 
 def _apply_overrides(scenario: Scenario, overrides: dict[str, Any], source: str) -> Scenario:
+    import typing
+
+    from auv_marl.config import _convert
+
     overrides = dict(overrides)
     n_followers = overrides.pop("n_followers", None)
+    hints = typing.get_type_hints(Scenario)
     valid = {f.name for f in dataclasses.fields(Scenario)}
-    unknown = sorted(set(overrides) - valid - {"n_followers"})
+    unknown = sorted(set(overrides) - valid)
     if unknown:
         raise ConfigError(
             f"{source}: override {unknown[0]!r} is not a scenario field "
@@ -329,11 +334,18 @@ def _apply_overrides(scenario: Scenario, overrides: dict[str, Any], source: str)
         )
     data = {f.name: getattr(scenario, f.name) for f in dataclasses.fields(Scenario)}
     for key, value in overrides.items():
-        annotation_default = data[key]
-        if dataclasses.is_dataclass(annotation_default) and isinstance(value, dict):
-            value = from_mapping(type(annotation_default), value, key)
-        data[key] = value
+        if isinstance(value, type(data[key])) and dataclasses.is_dataclass(value):
+            data[key] = value
+            continue
+        try:
+            data[key] = _convert(hints[key], value, f"override {key}")
+        except ConfigError as error:
+            raise ConfigError(f"{source}: {error}") from error
     if n_followers is not None:
+        if isinstance(n_followers, bool) or not isinstance(n_followers, int) or n_followers < 1:
+            raise ConfigError(
+                f"{source}: override n_followers: expected an integer >= 1, got {n_followers!r}"
+            )
         if len(scenario.team) != 1:
             raise ConfigError(f"{source}: n_followers override needs a single-group team")
         group = scenario.team[0]
@@ -344,7 +356,7 @@ def _apply_overrides(scenario: Scenario, overrides: dict[str, Any], source: str)
             )
         if scenario.formation.get("type") != "ring":
             raise ConfigError(f"{source}: n_followers override needs formation.type 'ring'")
-        data["team"] = (dataclasses.replace(group, count=int(n_followers)),)
+        data["team"] = (dataclasses.replace(group, count=n_followers),)
     try:
         return Scenario(**data)
     except ValueError as error:

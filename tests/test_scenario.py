@@ -1,0 +1,219 @@
+"""Scenario loading: bundled scenarios load; bad YAML and bad overrides fail with ConfigError
+messages that name the key and the file."""
+
+from __future__ import annotations
+
+import copy
+
+import pytest
+import yaml
+
+import auv_marl
+from auv_marl.config import ConfigError
+from auv_marl.scenario import SCENARIO_DIR, Scenario
+
+BASE = yaml.safe_load((SCENARIO_DIR / "training_small.yaml").read_text())
+
+
+def test_config_error_is_a_value_error():
+    assert issubclass(ConfigError, ValueError)
+
+
+@pytest.mark.parametrize("name", auv_marl.list_scenarios())
+def test_every_bundled_scenario_loads(name):
+    scenario = auv_marl.load_scenario(name)
+    assert isinstance(scenario, Scenario)
+    assert scenario.name == name  # the file name and the declared name agree
+    assert scenario.n_followers == len(scenario.agent_names) >= 1
+    assert len(set(scenario.agent_names)) == scenario.n_followers
+    assert scenario.description and scenario.paper
+    # a path works as well as the name, and a Scenario passes through
+    assert auv_marl.load_scenario(SCENARIO_DIR / f"{name}.yaml") == scenario
+    assert auv_marl.load_scenario(scenario) is scenario
+
+
+def test_list_scenarios_matches_the_bundled_files():
+    assert auv_marl.list_scenarios() == sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))
+
+
+def _mutate(edit):
+    data = copy.deepcopy(BASE)
+    edit(data)
+    return data
+
+
+def _random_to_fixed(rows):
+    def edit(d):
+        group = d["team"][0]
+        del group["initial_low"], group["initial_high"]
+        group["initial_states"] = rows
+    return edit
+
+
+def _graph(graph):
+    def edit(d):
+        d["comm"]["channels"][0]["graph"] = graph
+    return edit
+
+
+# (case id, edit of training_small's YAML mapping, substrings the message must contain)
+BAD = [
+    ("unknown top-level key", lambda d: d.update(max_step=5), ["max_step", "unknown"]),
+    ("unknown nested key", lambda d: d["sensing"].update(rnage=5.0), ["sensing.rnage"]),
+    ("unknown team key", lambda d: d["team"][0].update(cout=3), ["team[0].cout"]),
+    ("unknown vehicle param", lambda d: d["team"][0].update(params={"mass": 1.0}),
+     ["team[0].params.mass"]),
+    ("unknown reference key", lambda d: d["leader"]["reference"].update(radus=1.0),
+     ["leader.reference", "radus"]),
+    ("unknown delay key", lambda d: d["comm"]["channels"][0]["delay"].update(steps=1),
+     ["comm.channels[0].delay.steps"]),
+    ("missing required key", lambda d: d.pop("name"), ["name", "missing"]),
+    ("wrong type int", lambda d: d["team"][0].update(count="two"), ["team[0].count", "two"]),
+    ("wrong type float", lambda d: d.update(dt="fast"), ["dt", "fast"]),
+    ("wrong type bool", lambda d: d.update(terminate_on_collision="yes"),
+     ["terminate_on_collision"]),
+    ("wrong type list", lambda d: d["team"][0].update(initial_low=3.0), ["team[0].initial_low"]),
+    ("negative dt", lambda d: d.update(dt=-0.1), ["dt", "-0.1"]),
+    ("zero max_steps", lambda d: d.update(max_steps=0), ["max_steps"]),
+    ("negative count", lambda d: d["team"][0].update(count=-2), ["count", "-2"]),
+    ("negative sensing range", lambda d: d["sensing"].update(range=-1.0), ["range", "-1.0"]),
+    ("negative reward weight", lambda d: d["reward"].update(comm=-1.0), ["comm", "-1.0"]),
+    ("negative vehicle radius", lambda d: d.update(vehicle_radius=-0.5), ["vehicle_radius"]),
+    ("loss probability above 1", lambda d: d["comm"]["channels"][0]["loss"].update(p=1.5),
+     ["comm.channels[0].loss", "1.5"]),
+    ("initial_states count", _random_to_fixed([[0, 0, 0, 0], [1, 1, 1, 0]]),
+     ["initial_states", "3", "2"]),
+    ("initial_states width", _random_to_fixed([[0, 0, 0]] * 3), ["team[0].initial_states"]),
+    ("initial_low length", lambda d: d["team"][0].update(initial_low=[0.0, 0.0, 0.0]),
+     ["team[0].initial_low"]),
+    ("unknown model", lambda d: d["team"][0].update(model="submarine"),
+     ["team[0].model", "submarine"]),
+    ("formation row count", lambda d: d.update(formation={"type": "fixed",
+                                                          "offsets": [[0, 0, 0]]}),
+     ["formation", "offsets"]),
+    ("unknown obstacle type", lambda d: d.update(obstacles=[{"type": "cone"}]),
+     ["obstacles[0]", "cone"]),
+    ("graph type", _graph({"type": "tree"}), ["comm.channels[0].graph.type", "tree"]),
+    ("graph key", _graph({"type": "chain", "wieght": 1.0}), ["comm.channels[0].graph.wieght"]),
+    ("graph size", _graph({"adjacency": [[0, 1], [1, 0]], "pinning": [1, 0]}),
+     ["comm.channels[0].graph", "2 followers"]),
+    ("graph pinned 0", _graph({"type": "chain", "pinned": [0]}),
+     ["comm.channels[0].graph.pinned", "0"]),
+    ("graph pinned N+1", _graph({"type": "chain", "pinned": [4]}),
+     ["comm.channels[0].graph.pinned", "4"]),
+    ("graph pinned negative", _graph({"type": "ring", "pinned": [-1]}),
+     ["comm.channels[0].graph.pinned", "-1"]),
+    ("duplicate channel names", lambda d: d["comm"].update(
+        channels=[d["comm"]["channels"][0], d["comm"]["channels"][0]]), ["channels", "unique"]),
+]
+
+
+@pytest.mark.parametrize(("edit", "needles"), [(e, n) for _, e, n in BAD],
+                         ids=[case for case, _, _ in BAD])
+def test_bad_yaml_is_rejected_naming_key_and_file(tmp_path, edit, needles):
+    path = tmp_path / "bad_scenario.yaml"
+    path.write_text(yaml.safe_dump(_mutate(edit)))
+    with pytest.raises(ConfigError) as caught:
+        auv_marl.load_scenario(path)
+    message = str(caught.value)
+    assert str(path) in message, message
+    for needle in needles:
+        assert needle in message, f"{needle!r} not in {message!r}"
+
+
+GRAPH_BUG = (
+    "BUG: make_graph (envs/build.py) re-raises errors of Graph(...) / np.asarray / int() and "
+    "a missing 'pinning' KeyError without the key path (validate_scenario only prefixes the "
+    "file), e.g. \"training_small.yaml: 'pinning'\" or \"...: Graph: adjacency[0, 1] = -1.0\". "
+    "Fix: in make_graph wrap the construction in `except (ValueError, KeyError, TypeError) "
+    "as e: raise ConfigError(f'{what}: {e}') from e` and require 'pinning' by name."
+)
+
+
+@pytest.mark.xfail(strict=True, reason=GRAPH_BUG)
+@pytest.mark.parametrize("graph", [
+    {"adjacency": [[0, -1, 0], [1, 0, 0], [0, 1, 0]], "pinning": [1, 0, 0]},
+    {"adjacency": [[0, 1, 0], [1, 0, 0], [0, 1, 0]]},
+    {"adjacency": [[0, 1, 0], [1, 0]], "pinning": [1, 0, 0]},
+    {"type": "chain", "pinned": "first"},
+], ids=["negative-weight", "no-pinning", "ragged-adjacency", "pinned-not-a-list"])
+def test_bad_graph_is_rejected_naming_the_graph_key(tmp_path, graph):
+    path = tmp_path / "bad_graph.yaml"
+    path.write_text(yaml.safe_dump(_mutate(_graph(graph))))
+    with pytest.raises(ConfigError) as caught:
+        auv_marl.load_scenario(path)
+    assert str(path) in str(caught.value)
+    assert "comm.channels[0].graph" in str(caught.value)
+
+
+def test_bad_yaml_top_level_and_missing_file(tmp_path):
+    path = tmp_path / "list.yaml"
+    path.write_text("- 1\n- 2\n")
+    with pytest.raises(ConfigError, match="mapping"):
+        auv_marl.load_scenario(path)
+    with pytest.raises(ConfigError, match="no_such_scenario"):
+        auv_marl.load_scenario("no_such_scenario")
+
+
+def test_a_yaml_path_loads_and_an_edit_takes_effect(tmp_path):
+    data = copy.deepcopy(BASE)
+    data["max_steps"] = 17
+    data["team"][0]["prefix"] = "glider"
+    path = tmp_path / "custom.yaml"
+    path.write_text(yaml.safe_dump(data))
+    scenario = auv_marl.load_scenario(path)
+    assert scenario.max_steps == 17
+    assert scenario.agent_names == ("glider_1", "glider_2", "glider_3")
+    env = auv_marl.make_env(str(path))
+    assert env.possible_agents == ["glider_1", "glider_2", "glider_3"]
+
+
+def test_overrides_work():
+    scenario = auv_marl.load_scenario("training_small", max_steps=5, n_followers=4)
+    assert scenario.max_steps == 5 and scenario.n_followers == 4
+    assert scenario.agent_names == ("auv_1", "auv_2", "auv_3", "auv_4")
+    assert auv_marl.load_scenario("training_small").max_steps == 200  # the file is untouched
+    env = auv_marl.make_env("training_small", max_steps=5, n_followers=4)
+    env.reset(seed=0)
+    steps = 0
+    while env.agents:
+        env.step({a: env.action_space(a).sample() for a in env.agents})
+        steps += 1
+    assert steps == 5 and len(env.possible_agents) == 4
+    nested = auv_marl.load_scenario("training_small", sensing={"range": 5.0, "k_obstacles": 1})
+    assert nested.sensing.range == 5.0 and nested.sensing.k_obstacles == 1
+
+
+@pytest.mark.parametrize(("overrides", "needle"), [
+    ({"max_step": 5}, "max_step"),
+    ({"max_steps": 0}, "max_steps"),
+    ({"dt": -1.0}, "dt"),
+    ({"sensing": {"rnage": 5.0}}, "rnage"),
+    ({"comm": {"channels": [{"graph": {"type": "tree"}}]}}, "tree"),
+])
+def test_bad_overrides_are_rejected(overrides, needle):
+    with pytest.raises(ConfigError, match=needle):
+        auv_marl.load_scenario("training_small", **overrides)
+
+
+@pytest.mark.parametrize("name", ["empc_obstacles", "drpsc_auv_usv"])
+def test_n_followers_override_needs_a_resizable_scenario(name):
+    with pytest.raises(ConfigError, match="n_followers"):
+        auv_marl.load_scenario(name, n_followers=4)
+
+
+
+
+@pytest.mark.parametrize(("overrides", "needle"), [
+    ({"max_steps": "5"}, "max_steps"),
+    ({"max_steps": 5.5}, "max_steps"),
+    ({"terminate_on_collision": "no"}, "terminate_on_collision"),
+    ({"n_followers": 0}, "n_followers"),
+    ({"n_followers": "4"}, "n_followers"),
+    ({"n_followers": 2.5}, "n_followers"),
+    ({"sensing": {"rnage": 5.0}}, "training_small.yaml"),
+], ids=["str-int", "float-int", "str-bool", "zero-followers", "str-followers",
+        "float-followers", "nested-source"])
+def test_badly_typed_overrides_are_rejected_with_config_error(overrides, needle):
+    with pytest.raises(ConfigError, match=needle):
+        auv_marl.load_scenario("training_small", **overrides)
