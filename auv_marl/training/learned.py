@@ -25,13 +25,15 @@ class LearnedTrigger:
     Args:
         path: The SB3 model (.zip); default the bundled ``training_small`` trigger.
         base: Base controller name or Policy (its control is used, its transmit replaced).
-        deterministic: Use the policy's mode instead of sampling.
+        deterministic: Use the policy's most likely action instead of sampling. PPO trains a
+            stochastic policy; the trained triggers are evaluated as such by default, with
+            the sampling drawn from a numpy Generator seeded at ``reset`` (reproducible).
     """
 
     name = "learned"
 
     def __init__(self, path: str | Path | None = None, base: Any = "formation_pd",
-                 deterministic: bool = True) -> None:
+                 deterministic: bool = False) -> None:
         from stable_baselines3 import PPO
 
         self.path = Path(path) if path is not None else BUNDLED_TRIGGER
@@ -51,6 +53,7 @@ class LearnedTrigger:
                 f"scenario {env.scenario.name!r} gives {got}"
             )
         self.base.reset(env, seed)
+        self._rng = np.random.default_rng(None if seed is None else seed + 424_243)
         self._transmissions = 0
 
     def act(self, views: dict[str, Any]) -> dict[str, np.ndarray]:
@@ -58,13 +61,26 @@ class LearnedTrigger:
         actions = self.base.act(views)
         agents = list(views)
         obs = np.stack([views[a].observation for a in agents])
-        decisions, _ = self.model.predict(obs, deterministic=self.deterministic)
+        probability = self.transmit_probability(obs)
+        if self.deterministic:
+            decisions = probability > 0.5
+        else:
+            decisions = self._rng.random(len(agents)) < probability
         for agent, decision in zip(agents, np.asarray(decisions).reshape(-1)):
             action = np.array(actions[agent], dtype=np.float32, copy=True)
             action[-1] = 1.0 if int(decision) == 1 else -1.0
             self._transmissions += int(decision) == 1
             actions[agent] = action
         return actions
+
+    def transmit_probability(self, observations: np.ndarray) -> np.ndarray:
+        """P(transmit) of the trained policy for a batch of observations (n, obs_dim)."""
+        import torch
+
+        with torch.no_grad():
+            tensor = torch.as_tensor(observations, dtype=torch.float32)
+            distribution = self.model.policy.get_distribution(tensor).distribution
+            return distribution.probs[:, 1].numpy().astype(float)
 
     def stats(self) -> dict[str, Any]:
         """Broadcasts requested by the model."""

@@ -102,3 +102,24 @@ def test_learned_trigger_policy_runs_in_formation_env(tmp_path):
     assert metrics["transmissions"] == metrics["policy_stats"]["trigger_transmissions"]
     with pytest.raises(ValueError, match="does not exist"):
         LearnedTrigger(tmp_path / "missing.zip")
+
+
+def test_bundled_trigger_saves_messages_without_losing_the_formation():
+    """The shipped policy must sit on the trade-off: far fewer messages, similar accuracy."""
+    from auv_marl.baselines.broadcast_triggers import TriggeredPolicy
+    from auv_marl.cli import run_episode
+    from auv_marl.training.learned import BUNDLED_TRIGGER, LearnedTrigger
+
+    assert BUNDLED_TRIGGER.exists()
+    learned, always = [], []
+    for seed in (100_000, 100_001):
+        env = auv_marl.make_env("training_small")
+        learned.append(run_episode(env, LearnedTrigger(), seed))
+        always.append(run_episode(env, TriggeredPolicy("always"), seed))
+    rate = np.mean([m["transmission_rate"] for m in learned])
+    rmse = np.mean([m["formation_rmse"] for m in learned])
+    reference = np.mean([m["formation_rmse"] for m in always])
+    assert rate < 0.4
+    assert rmse < 1.15 * reference
+    again = run_episode(auv_marl.make_env("training_small"), LearnedTrigger(), 100_000)
+    assert again["transmissions"] == learned[0]["transmissions"], "seeded sampling"
