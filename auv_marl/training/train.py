@@ -112,15 +112,29 @@ def supersuit_vec_env(scenario: str, n_envs: int, action_mode: str, seed: int,
                       **overrides: Any):
     """FormationEnv through SuperSuit's standard PettingZoo → SB3 route."""
     import supersuit as ss
+    from stable_baselines3.common.vec_env import VecEnvWrapper
 
     import auv_marl
 
+    class SeededSuperSuit(VecEnvWrapper):
+        """SuperSuit's SB3 wrapper, with a working ``seed`` (3.x calls a missing method)."""
+
+        def reset(self):
+            return self.venv.reset()
+
+        def step_wait(self):
+            return self.venv.step_wait()
+
+        def seed(self, seed: int | None = None):
+            # Seed the inner PettingZoo envs through a seeded reset; their RNGs carry on.
+            self.venv.venv.reset(seed=seed)
+            return [seed] * self.num_envs
+
     env = auv_marl.make_env(scenario, action_mode=action_mode, **overrides)
     vec = ss.pettingzoo_env_to_vec_env_v1(env)
-    vec = ss.concat_vec_envs_v1(vec, n_envs, num_cpus=0, base_class="stable_baselines3")
-    # SuperSuit's SB3VecEnvWrapper.seed() calls a missing ConcatVecEnv.seed(); seed the inner
-    # envs through a seeded reset instead (their RNGs then carry on deterministically).
-    vec.venv.reset(seed=seed)
+    vec = SeededSuperSuit(ss.concat_vec_envs_v1(vec, n_envs, num_cpus=0,
+                                                base_class="stable_baselines3"))
+    vec.seed(seed)
     return vec
 
 

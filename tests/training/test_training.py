@@ -80,6 +80,14 @@ def test_supersuit_route_steps_formation_env():
     assert rewards.shape == (6,) and np.all(np.isfinite(rewards))
 
 
+def test_ppo_trains_through_the_supersuit_route(tmp_path):
+    config = TrainConfig(adapter="supersuit", n_envs=2, total_timesteps=96, log_dir=str(tmp_path),
+                         ppo=PPOConfig(n_steps=16, batch_size=48, n_epochs=1),
+                         overrides={"max_steps": 20})
+    final = train(config, progress=False)
+    assert PPO.load(final).num_timesteps == 96
+
+
 def test_bundled_train_config_loads_and_rejects_unknown_keys(tmp_path):
     config = load_train_config("trigger_training_small")
     assert config.scenario == "training_small" and config.action_mode == "trigger"
