@@ -7,8 +7,6 @@ import os
 import subprocess
 import sys
 
-import pytest
-
 import auv_marl
 
 METRIC_KEYS = {"formation_rmse", "min_clearance", "collisions", "transmissions", "steps"}

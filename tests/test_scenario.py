@@ -121,16 +121,8 @@ def test_bad_yaml_is_rejected_naming_key_and_file(tmp_path, edit, needles):
         assert needle in message, f"{needle!r} not in {message!r}"
 
 
-GRAPH_BUG = (
-    "BUG: make_graph (envs/build.py) re-raises errors of Graph(...) / np.asarray / int() and "
-    "a missing 'pinning' KeyError without the key path (validate_scenario only prefixes the "
-    "file), e.g. \"training_small.yaml: 'pinning'\" or \"...: Graph: adjacency[0, 1] = -1.0\". "
-    "Fix: in make_graph wrap the construction in `except (ValueError, KeyError, TypeError) "
-    "as e: raise ConfigError(f'{what}: {e}') from e` and require 'pinning' by name."
-)
 
 
-@pytest.mark.xfail(strict=True, reason=GRAPH_BUG)
 @pytest.mark.parametrize("graph", [
     {"adjacency": [[0, -1, 0], [1, 0, 0], [0, 1, 0]], "pinning": [1, 0, 0]},
     {"adjacency": [[0, 1, 0], [1, 0, 0], [0, 1, 0]]},

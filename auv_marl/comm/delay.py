@@ -8,6 +8,9 @@ Every model is a frozen, validated, hashable dataclass with two methods:
   ``uniform_noise`` (samples of U[0, 1)) have the link shape (any shape, usually ``(n, n)``);
   the result has that shape too, is an integer ``>= 0`` and is clipped at ``2**30``. Models
   ignore the inputs they do not need.
+* ``uses_distances`` (class attribute): whether ``steps`` reads ``distances`` beyond their
+  shape; channels skip computing the link distances when it is False (and the range is
+  unlimited). Models without it are assumed to read them.
 * ``max_delay_steps(dt, max_range) -> int | None`` — an upper bound on ``steps`` over all
   times and all distances ``<= max_range`` [m], used to size the in-flight buffer; ``None``
   when no finite bound exists (e.g. an acoustic delay with unlimited range). ``dt`` may be
@@ -25,7 +28,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Any, ClassVar, Protocol
 
 from auv_marl.comm._checks import check_float, check_int
 
@@ -56,6 +59,8 @@ class DelayModel(Protocol):
 class NoDelay:
     """Every message is delivered in the step it was sent (``d = 0``)."""
 
+    uses_distances: ClassVar[bool] = False
+
     def steps(self, t: Any, dt: Any, distances: Any, uniform_noise: Any, xp: Any) -> Any:
         """Return zeros of shape ``distances.shape`` (int32)."""
         return xp.zeros(distances.shape, dtype=xp.int32)
@@ -74,6 +79,8 @@ class FixedDelay:
             method).
 
     """
+
+    uses_distances: ClassVar[bool] = False
 
     n_steps: int
 
@@ -111,6 +118,8 @@ class TimeVaryingDelay:
 
     """
 
+    uses_distances: ClassVar[bool] = False
+
     offset: float
     amplitude: float
     angular_frequency: float
@@ -146,6 +155,8 @@ class RandomDelay:
 
     """
 
+    uses_distances: ClassVar[bool] = False
+
     min_steps: int
     max_steps: int
 
@@ -179,6 +190,8 @@ class AcousticDelay:
         processing_s: Fixed modem/processing latency added to the flight time [s].
 
     """
+
+    uses_distances: ClassVar[bool] = True
 
     sound_speed: float = 1500.0
     processing_s: float = 0.0

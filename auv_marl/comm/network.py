@@ -47,6 +47,7 @@ Multi-channel networks are in :mod:`auv_marl.comm.multi`.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -131,6 +132,19 @@ class ChannelSpec:
     def n_nodes(self) -> int:
         """Number of nodes ``n = N + 1`` (leader included)."""
         return self.graph.n_nodes
+
+    @functools.cached_property
+    def receive(self) -> np.ndarray:
+        """``graph.receive_matrix``, computed once (read-only)."""
+        return self.graph.receive_matrix
+
+    @property
+    def uses_distances(self) -> bool:
+        """Whether a step needs the link distances (finite range or a distance-based delay).
+
+        Delay models declare this with a ``uses_distances`` attribute (assumed True if absent).
+        """
+        return not math.isinf(self.range_limit) or getattr(self.delay, "uses_distances", True)
 
     def buffer_slots(self, dt: float | None = None) -> int:
         """In-flight slots per link, ``S = min(delay bound, max_age_steps) + 1``.
@@ -224,6 +238,14 @@ class ChannelState:
                     f"ChannelState.{name}: shape {fields[name].shape}, expected {shape} "
                     f"(n={n} nodes, S={s} slots, d={d})"
                 )
+
+    @classmethod
+    def unchecked(cls, **fields: Any) -> ChannelState:
+        """Build a state without the shape check (for outputs shaped like a checked input)."""
+        state = object.__new__(cls)
+        for name, value in fields.items():
+            object.__setattr__(state, name, value)
+        return state
 
     @property
     def n_nodes(self) -> int:
@@ -356,18 +378,27 @@ def channel_step(
     ):
         _check_shape(spec, name, array, shape)
     i32 = xp.int32
-    receive = xp.asarray(spec.graph.receive_matrix)
+    receive = xp.asarray(spec.receive)
     k = xp.asarray(step_index, dtype=i32)
     t = xp.asarray(step_index, dtype=fdtype) * dt
 
     # a) send: per-link delay, loss, range and age limits.
-    offsets = positions[:, None, :] - positions[None, :, :]
-    distances = xp.sqrt(xp.sum(offsets * offsets, axis=-1))
+    if spec.uses_distances:
+        offsets = positions[:, None, :] - positions[None, :, :]
+        distances = xp.sqrt(xp.sum(offsets * offsets, axis=-1))
+    else:
+        distances = noise.delay  # only its (n, n) shape is used
     delays = xp.asarray(spec.delay.steps(t, dt, distances, noise.delay, xp), dtype=i32)
-    model_lost, link_bad = spec.loss.step(state.link_bad, noise.loss, xp)
-    link_bad = xp.logical_and(link_bad, receive)
     sent = xp.logical_and(transmit[None, :], receive)
-    dropped = model_lost | (distances > spec.range_limit) | (delays > s - 1)
+    dropped = delays > s - 1
+    if not isinstance(spec.loss, NoLoss):
+        model_lost, link_bad = spec.loss.step(state.link_bad, noise.loss, xp)
+        link_bad = xp.logical_and(link_bad, receive)
+        dropped = model_lost | dropped
+    else:
+        link_bad = xp.logical_and(state.link_bad, receive)
+    if not math.isinf(spec.range_limit):
+        dropped = dropped | (distances > spec.range_limit)
     lost_now = xp.logical_and(sent, dropped)
     accepted = xp.logical_and(sent, xp.logical_not(dropped))
     slot_hit = xp.arange(s, dtype=i32) == k % s
@@ -389,7 +420,7 @@ def channel_step(
     held_send_step = xp.where(newer, newest_send, state.held_send_step)
 
     # d) count, and remember what each sender last transmitted.
-    return ChannelState(
+    return ChannelState.unchecked(
         flight_payload=xp.where(due[..., None], xp.zeros((), dtype=fdtype), f_payload),
         flight_send_step=xp.where(due, -1, f_send),
         flight_arrival_step=xp.where(due, -1, f_arrival),

@@ -53,6 +53,7 @@ from auv_marl.dynamics.base import (
     limit,
     params_class,
     require,
+    stack_last,
     stack_limits,
 )
 
@@ -160,7 +161,7 @@ def coriolis(nu: Any, params: AUV5Params, xp: Any) -> Any:
     """
     p = params
     u, v, w, q, r = nu[:, 0], nu[:, 1], nu[:, 2], nu[:, 3], nu[:, 4]
-    return xp.stack(
+    return stack_last(
         [
             -p.m22 * v * r + p.m33 * w * q,
             p.m11 * u * r,
@@ -168,7 +169,7 @@ def coriolis(nu: Any, params: AUV5Params, xp: Any) -> Any:
             -(p.m33 - p.m11) * u * w,
             -(p.m11 - p.m22) * u * v,
         ],
-        axis=-1,
+        xp,
     )
 
 
@@ -178,14 +179,14 @@ def damping(nu: Any, params: AUV5Params, xp: Any) -> Any:
         (d_lin + d_quad * xp.abs(nu[:, i])) * nu[:, i]
         for i, (d_lin, d_quad) in enumerate(zip(params.d_lin, params.d_quad, strict=True))
     ]
-    return xp.stack(cols, axis=-1)
+    return stack_last(cols, xp)
 
 
 def restoring(eta: Any, params: AUV5Params, xp: Any) -> Any:
     """(n, 5) restoring forces g(η) = [0, 0, 0, ρgΔGM_L sin θ, 0] (SPEC §3–§4)."""
     pitch = params.restoring_moment * xp.sin(eta[:, 3])
     zero = xp.zeros_like(pitch)
-    return xp.stack([zero, zero, zero, pitch, zero], axis=-1)
+    return stack_last([zero, zero, zero, pitch, zero], xp)
 
 
 def kinematics(state: Any, current: Any, xp: Any) -> Any:
@@ -200,7 +201,7 @@ def kinematics(state: Any, current: Any, xp: Any) -> Any:
     theta, psi = state[:, 3], state[:, 4]
     u, v, w, q, r = _nu(state)
     cth, sth, cps, sps = xp.cos(theta), xp.sin(theta), xp.cos(psi), xp.sin(psi)
-    return xp.stack(
+    return stack_last(
         [
             u * cps * cth - v * sps + w * sth * cps + current[:, 0],
             u * sps * cth + v * cps + w * sth * sps + current[:, 1],
@@ -208,7 +209,7 @@ def kinematics(state: Any, current: Any, xp: Any) -> Any:
             q,
             r / cth,
         ],
-        axis=-1,
+        xp,
     )
 
 
@@ -226,7 +227,7 @@ def kinetics(state: Any, tau5: Any, disturbance: Any, params: AUV5Params, xp: An
     nu = state[:, ETA_DIM:]
     rhs = tau5 + disturbance - coriolis(nu, params, xp) - damping(nu, params, xp)
     rhs = rhs - restoring(state, params, xp)
-    return xp.stack([rhs[:, i] / m for i, m in enumerate(params.mass_diagonal)], axis=-1)
+    return stack_last([rhs[:, i] / m for i, m in enumerate(params.mass_diagonal)], xp)
 
 
 def derivative_full(
@@ -241,7 +242,7 @@ def derivative_full(
 def expand_underactuated(tau: Any, xp: Any) -> Any:
     """(n, 5) τ₅ = [τ_u, 0, 0, τ_q, τ_r] from the (n, 3) underactuated input [τ_u, τ_q, τ_r]."""
     zero = xp.zeros_like(tau[:, 0])
-    return xp.stack([tau[:, 0], zero, zero, tau[:, 1], tau[:, 2]], axis=-1)
+    return stack_last([tau[:, 0], zero, zero, tau[:, 1], tau[:, 2]], xp)
 
 
 def derivative_underactuated(
@@ -282,7 +283,7 @@ def computed_torque_auv5(state: Any, eta_accel_cmd: Any, params: AUV5Params, xp:
     body_a = (cth * b1 - sth * b3, b2, sth * b1 + cth * b3)
     om1, om2, om3 = -r * tth, q, r
     cross = (om2 * w - om3 * v, om3 * u - om1 * w, om1 * v - om2 * u)  # ω × ν_lin
-    nu_dot = xp.stack(
+    nu_dot = stack_last(
         [
             body_a[0] - cross[0],
             body_a[1] - cross[1],
@@ -290,10 +291,10 @@ def computed_torque_auv5(state: Any, eta_accel_cmd: Any, params: AUV5Params, xp:
             a[:, 3],
             cth * a[:, 4] - r * q * tth,
         ],
-        axis=-1,
+        xp,
     )
     nu = state[:, ETA_DIM:]
-    inertial = xp.stack([nu_dot[:, i] * m for i, m in enumerate(params.mass_diagonal)], axis=-1)
+    inertial = stack_last([nu_dot[:, i] * m for i, m in enumerate(params.mass_diagonal)], xp)
     return (
         inertial + coriolis(nu, params, xp) + damping(nu, params, xp) + restoring(state, params, xp)
     )

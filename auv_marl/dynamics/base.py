@@ -152,6 +152,19 @@ def all_concrete(obj: object) -> bool:
     return all(is_concrete(getattr(obj, f.name)) for f in dataclasses.fields(obj))
 
 
+def stack_last(arrays: Any, xp: Any) -> Any:
+    """``xp.stack(arrays, axis=-1)`` for equally shaped arrays, in fewer array calls.
+
+    The values are exactly those of ``xp.stack`` (a copy); numpy's ``stack`` costs several
+    times more per call on the small arrays of the env's hot path. Namespaces other than
+    numpy (``jax.numpy``, the CasADi shim, which has no ``[..., None]`` indexing) get their
+    own ``stack``.
+    """
+    if xp is not np:
+        return xp.stack(arrays, axis=-1)
+    return xp.concatenate([a[..., None] for a in arrays], axis=-1)
+
+
 def stack_limits(*values: ParamValue) -> np.ndarray:
     """Stack input bounds into a float64 array.
 
@@ -222,6 +235,12 @@ class VehicleModel:
             )
         if self.default_preset not in self.presets:
             raise ValueError(f"model {self.name!r}: unknown default_preset {self.default_preset!r}")
+
+    def __reduce__(self):
+        """Pickle a registry model by name (its presets mapping is read-only, not picklable)."""
+        from auv_marl.dynamics.registry import get_model
+
+        return (get_model, (self.name,))
 
     def default_params(self, preset: str | None = None) -> Any:
         """Return the named parameter preset (``None``: ``default_preset``).

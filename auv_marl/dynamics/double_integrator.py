@@ -35,6 +35,7 @@ from auv_marl.dynamics.base import (
     limit,
     params_class,
     require,
+    stack_last,
     stack_limits,
 )
 
@@ -114,7 +115,7 @@ def derivative(state: Any, tau: Any, disturbance: Any, current: Any, params: Any
     """
     del params
     rate = state[:, DOF:]
-    pose_dot = xp.stack(
+    pose_dot = stack_last(
         [
             rate[:, 0] + current[:, 0],
             rate[:, 1] + current[:, 1],
@@ -122,7 +123,7 @@ def derivative(state: Any, tau: Any, disturbance: Any, current: Any, params: Any
             rate[:, 3],
             rate[:, 4],
         ],
-        axis=-1,
+        xp,
     )
     return xp.concatenate([pose_dot, tau + disturbance], axis=-1)
 

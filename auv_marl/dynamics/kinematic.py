@@ -30,6 +30,7 @@ from auv_marl.dynamics.base import (
     limit,
     params_class,
     require,
+    stack_last,
     stack_limits,
 )
 
@@ -72,14 +73,14 @@ def derivative(state: Any, tau: Any, disturbance: Any, current: Any, params: Any
     psi = state[:, 3]
     c, s = xp.cos(psi), xp.sin(psi)
     u, v, w, r = tau[:, 0], tau[:, 1], tau[:, 2], tau[:, 3]
-    return xp.stack(
+    return stack_last(
         [
             u * c - v * s + disturbance[:, 0] + current[:, 0],
             u * s + v * c + disturbance[:, 1] + current[:, 1],
             w + disturbance[:, 2] + current[:, 2],
             r + disturbance[:, 3],
         ],
-        axis=-1,
+        xp,
     )
 
 
@@ -106,9 +107,9 @@ def world_velocity(state: Any, tau: Any, current: Any, xp: Any) -> Any:
     psi = state[:, 3]
     c, s = xp.cos(psi), xp.sin(psi)
     u, v, w = tau[:, 0], tau[:, 1], tau[:, 2]
-    return xp.stack(
+    return stack_last(
         [u * c - v * s + current[:, 0], u * s + v * c + current[:, 1], w + current[:, 2]],
-        axis=-1,
+        xp,
     )
 
 

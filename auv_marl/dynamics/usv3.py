@@ -53,6 +53,7 @@ from auv_marl.dynamics.base import (
     limit,
     params_class,
     require,
+    stack_last,
     stack_limits,
 )
 
@@ -184,7 +185,7 @@ def coriolis(nu: Any, params: USV3Params, xp: Any) -> Any:
     u, v, r = nu[:, 0], nu[:, 1], nu[:, 2]
     c13 = -p.m22 * v - 0.5 * (p.m23 + p.m32) * r
     c23 = p.m11 * u
-    return xp.stack([c13 * r, c23 * r, -c13 * u - c23 * v], axis=-1)
+    return stack_last([c13 * r, c23 * r, -c13 * u - c23 * v], xp)
 
 
 def damping_matrix_entries(nu: Any, params: USV3Params, xp: Any) -> tuple[Any, ...]:
@@ -204,7 +205,7 @@ def damping(nu: Any, params: USV3Params, xp: Any) -> Any:
     """(n, 3) damping forces D(ν)ν [N, N, N·m]."""
     d11, d22, d23, d32, d33 = damping_matrix_entries(nu, params, xp)
     u, v, r = nu[:, 0], nu[:, 1], nu[:, 2]
-    return xp.stack([d11 * u, d22 * v + d23 * r, d32 * v + d33 * r], axis=-1)
+    return stack_last([d11 * u, d22 * v + d23 * r, d32 * v + d33 * r], xp)
 
 
 def kinematics(state: Any, current: Any, xp: Any) -> Any:
@@ -212,7 +213,7 @@ def kinematics(state: Any, current: Any, xp: Any) -> Any:
     psi = state[:, 2]
     u, v, r = state[:, 3], state[:, 4], state[:, 5]
     c, s = xp.cos(psi), xp.sin(psi)
-    return xp.stack([u * c - v * s + current[:, 0], u * s + v * c + current[:, 1], r], axis=-1)
+    return stack_last([u * c - v * s + current[:, 0], u * s + v * c + current[:, 1], r], xp)
 
 
 def kinetics(state: Any, tau: Any, disturbance: Any, params: USV3Params, xp: Any) -> Any:
@@ -230,13 +231,13 @@ def kinetics(state: Any, tau: Any, disturbance: Any, params: USV3Params, xp: Any
     nu = state[:, ETA_DIM:]
     b = tau + disturbance - coriolis(nu, p, xp) - damping(nu, p, xp)
     det = p.m22 * p.m33 - p.m23 * p.m32
-    return xp.stack(
+    return stack_last(
         [
             b[:, 0] / p.m11,
             (p.m33 * b[:, 1] - p.m23 * b[:, 2]) / det,
             (p.m22 * b[:, 2] - p.m32 * b[:, 1]) / det,
         ],
-        axis=-1,
+        xp,
     )
 
 
@@ -259,7 +260,7 @@ def kinetic_energy(state: Any, params: USV3Params, xp: Any) -> Any:
 
 def position(state: Any, xp: Any) -> Any:
     """(n, 3) [m] world position ``[x, y, 0]``."""
-    return xp.stack([state[:, 0], state[:, 1], xp.zeros_like(state[:, 0])], axis=-1)
+    return stack_last([state[:, 0], state[:, 1], xp.zeros_like(state[:, 0])], xp)
 
 
 def heading(state: Any, xp: Any) -> Any:
@@ -278,7 +279,7 @@ def world_velocity(state: Any, tau: Any, current: Any, xp: Any) -> Any:
     """(n, 3) [m/s] ground velocity ``[ẋ, ẏ, 0]`` including the horizontal current."""
     del tau
     rates = kinematics(state, current, xp)
-    return xp.stack([rates[:, 0], rates[:, 1], xp.zeros_like(rates[:, 0])], axis=-1)
+    return stack_last([rates[:, 0], rates[:, 1], xp.zeros_like(rates[:, 0])], xp)
 
 
 def input_limit(params: USV3Params) -> np.ndarray:

@@ -30,6 +30,7 @@ from auv_marl.config import ConfigError
 from auv_marl.dynamics import get_model
 from auv_marl.scenario import LeaderSpec, RewardWeights, Scenario, SensingSpec
 from auv_marl.world import (
+    FixedOffsets,
     LengthAzimuthFormation,
     ObstacleField,
     make_current,
@@ -112,6 +113,7 @@ class CoreSpec:
     vehicle_radius: float
     collision_radius: float
     max_input_dim: int
+    static_base_offsets: np.ndarray | None = None  # (N, 3) heading-0 offsets if time-invariant
 
     @property
     def n_neighbor_slots(self) -> int:
@@ -172,48 +174,67 @@ def make_graph(spec: dict, n_followers: int, what: str = "graph") -> Graph:
 
     Forms: ``{type: complete|chain|ring|star, weight: 1.0, pinned: [1, ...] | all,
     bidirectional: false}`` (``pinned`` lists exactly the follower numbers 1..N that hear the
-    leader, default ``[1]``; ``star`` pins all; ``chain``/``ring`` links i → i+1, both ways
-    when ``bidirectional``), or
+    leader, default ``[1]``; ``star`` pins every follower and takes no ``pinned``;
+    ``chain``/``ring`` link i → i+1, both ways when ``bidirectional``), or
     ``{adjacency: [[...]], pinning: [...]}``, or ``{laplacian: [[...]], leader_pinning: [...]}``.
+
+    Raises:
+        ConfigError: Naming ``what`` (the key path) and the offending key or value.
     """
-    spec = dict(spec)
-    if "laplacian" in spec:
-        _only(spec, {"laplacian", "leader_pinning"}, what)
-        graph = Graph.from_laplacian(
-            np.asarray(spec["laplacian"], float),
-            np.asarray(spec.get("leader_pinning", np.zeros(n_followers)), float),
-        )
-    elif "adjacency" in spec:
-        _only(spec, {"adjacency", "pinning"}, what)
-        graph = Graph(np.asarray(spec["adjacency"], float), np.asarray(spec["pinning"], float))
-    else:
-        kind = spec.pop("type", "complete")
-        _only(spec, {"weight", "pinned", "bidirectional"}, what)
-        weight = float(spec.get("weight", 1.0))
-        pinned = spec.get("pinned", [1])
-        pinned_nodes = range(1, n_followers + 1) if pinned == "all" else tuple(pinned)
-        if kind == "complete":
-            graph = Graph.complete(n_followers, weight, pinned=pinned_nodes)
-        elif kind == "star":
-            graph = Graph.star_from_leader(n_followers, weight)
-        elif kind in ("chain", "ring"):
-            make = Graph.chain if kind == "chain" else Graph.ring
-            base = make(n_followers, weight, bidirectional=bool(spec.get("bidirectional", False)))
-            pin = np.zeros(n_followers)
-            for node in pinned_nodes:
-                if not 1 <= int(node) <= n_followers:
-                    raise ConfigError(
-                        f"{what}.pinned: follower {node} out of range 1..{n_followers}"
-                    )
-                pin[int(node) - 1] = weight
-            graph = Graph(base.adjacency, pin)
-        else:
-            raise ConfigError(f"{what}.type: unknown {kind!r} (valid: chain, complete, ring, star)")
+    try:
+        graph = _graph_from(dict(spec), n_followers, what)
+    except ConfigError:
+        raise
+    except (ValueError, TypeError) as error:
+        raise ConfigError(f"{what}: {error}") from error
     if graph.n_followers != n_followers:
         raise ConfigError(
             f"{what}: graph has {graph.n_followers} followers, the team has {n_followers}"
         )
     return graph
+
+
+def _graph_from(spec: dict, n_followers: int, what: str) -> Graph:
+    if "laplacian" in spec:
+        _only(spec, {"laplacian", "leader_pinning"}, what)
+        return Graph.from_laplacian(
+            np.asarray(spec["laplacian"], float),
+            np.asarray(spec.get("leader_pinning", np.zeros(n_followers)), float),
+        )
+    if "adjacency" in spec:
+        _only(spec, {"adjacency", "pinning"}, what)
+        if "pinning" not in spec:
+            raise ConfigError(f"{what}.pinning: required with 'adjacency' (leader gains b_i)")
+        return Graph(np.asarray(spec["adjacency"], float), np.asarray(spec["pinning"], float))
+    kind = spec.pop("type", "complete")
+    _only(spec, {"weight", "pinned", "bidirectional"}, what)
+    weight = float(spec.get("weight", 1.0))
+    pinned = spec.get("pinned", [1])
+    if pinned == "all":
+        pinned_nodes: tuple = tuple(range(1, n_followers + 1))
+    elif isinstance(pinned, (list, tuple)) and all(
+        isinstance(node, int) and not isinstance(node, bool) for node in pinned
+    ):
+        pinned_nodes = tuple(pinned)
+    else:
+        raise ConfigError(f"{what}.pinned: expected a list of follower numbers or 'all', "
+                          f"got {pinned!r}")
+    for node in pinned_nodes:
+        if not 1 <= node <= n_followers:
+            raise ConfigError(f"{what}.pinned: follower {node} out of range 1..{n_followers}")
+    if kind == "complete":
+        return Graph.complete(n_followers, weight, pinned=pinned_nodes)
+    if kind == "star":
+        if "pinned" in spec:
+            raise ConfigError(f"{what}.pinned: a 'star' graph pins every follower")
+        return Graph.star_from_leader(n_followers, weight)
+    if kind in ("chain", "ring"):
+        make = Graph.chain if kind == "chain" else Graph.ring
+        base = make(n_followers, weight, bidirectional=bool(spec.get("bidirectional", False)))
+        pin = np.zeros(n_followers)
+        pin[[node - 1 for node in pinned_nodes]] = weight
+        return Graph(base.adjacency, pin)
+    raise ConfigError(f"{what}.type: unknown {kind!r} (valid: chain, complete, ring, star)")
 
 
 def _only(spec: dict, allowed: set[str], what: str) -> None:
@@ -449,4 +470,9 @@ def build_core_spec(scenario: Scenario) -> CoreSpec:
         vehicle_radius=scenario.vehicle_radius,
         collision_radius=scenario.collision_radius,
         max_input_dim=max(g.model.input_dim for g in groups),
+        static_base_offsets=(
+            np.asarray(formation.offsets(0.0, np.zeros(()), np))
+            if isinstance(formation, FixedOffsets)
+            else None
+        ),
     )

@@ -29,10 +29,11 @@ import numpy as np
 
 from auv_marl.comm import ChannelNoise, channel_step
 from auv_marl.dynamics import integrate
+from auv_marl.dynamics.base import stack_last
 from auv_marl.envs.build import MODEL_ORDER, CoreSpec
 
 MESSAGE_DIM = 10  # [x, y, z, θ, ψ, ẋ, ẏ, ż, θ̇, ψ̇]
-NEIGHBOR_FEATURES = 8  # rel. position (3), rel. velocity (3), age (1), valid (1)
+NEIGHBOR_FEATURES = 8  # rel. position (3), its world velocity in my frame (3), age, valid
 OBSTACLE_FEATURES = 5  # rel. vector to the closest point (3), signed distance (1), valid (1)
 NEVER = -(2**30)  # step index meaning "never happened"
 
@@ -91,7 +92,7 @@ def group_messages(spec: CoreSpec, state: CoreState, xp) -> Any:
         layout = group.pose5_index
         pose = [_column(x, j, xp) for j in layout]
         rate = [_column(eta_dot, j, xp) for j in layout]
-        rows.append(xp.stack(pose + rate, axis=-1))
+        rows.append(stack_last(pose + rate, xp))
     return xp.concatenate(rows, axis=0)
 
 
@@ -248,17 +249,24 @@ def transition(
     return moved._replace(channels=channels)
 
 
-def _rotate_to_body(vectors, psi, xp):
-    """Rotate world vectors (N, ..., 3) into each agent's yaw frame; psi is (N,)."""
+def _rotate_to_body(vectors, psi, xp, cos_sin=None):
+    """Rotate world vectors (N, ..., 3) into each agent's yaw frame; psi is (N,).
+
+    ``cos_sin`` may pass precomputed ``(cos ψ, sin ψ)``.
+    """
+    c, s = (xp.cos(psi), xp.sin(psi)) if cos_sin is None else cos_sin
     extra = vectors.ndim - 2
-    c = xp.reshape(xp.cos(psi), (-1,) + (1,) * extra)
-    s = xp.reshape(xp.sin(psi), (-1,) + (1,) * extra)
+    if extra:
+        c = xp.reshape(c, (-1,) + (1,) * extra)
+        s = xp.reshape(s, (-1,) + (1,) * extra)
     vx, vy, vz = vectors[..., 0], vectors[..., 1], vectors[..., 2]
-    return xp.stack([c * vx + s * vy, -s * vx + c * vy, vz], axis=-1)
+    return stack_last([c * vx + s * vy, -s * vx + c * vy, vz], xp)
 
 
 def base_offsets(spec: CoreSpec, t, xp):
     """(N, 3) formation offsets δ_i(t) at leader heading 0."""
+    if spec.static_base_offsets is not None:
+        return xp.asarray(spec.static_base_offsets)
     return spec.formation.offsets(t, xp.zeros(()), xp)
 
 
@@ -272,8 +280,8 @@ def formation_offsets(spec: CoreSpec, t, leader_headings, xp, base=None):
     if not spec.formation_rotates:
         return base
     c, s = xp.cos(leader_headings), xp.sin(leader_headings)
-    return xp.stack(
-        [c * base[:, 0] - s * base[:, 1], s * base[:, 0] + c * base[:, 1], base[:, 2]], axis=-1
+    return stack_last(
+        [c * base[:, 0] - s * base[:, 1], s * base[:, 0] + c * base[:, 1], base[:, 2]], xp
     )
 
 
@@ -298,11 +306,14 @@ def neighbor_messages(spec: CoreSpec, state: CoreState, xp):
     return payload, age, valid
 
 
-def leader_estimate(spec: CoreSpec, state: CoreState, xp, base=None) -> LeaderEstimate:
+def leader_estimate(
+    spec: CoreSpec, state: CoreState, xp, base=None, neighbors=None
+) -> LeaderEstimate:
     """Estimate the leader from received messages only.
 
     The held leader message (extrapolated by its age) when pinned, else the a_ij-weighted mean
-    of the neighbours' implied leader positions p_j + v_j·age − δ_j.
+    of the neighbours' implied leader positions p_j + v_j·age − δ_j. ``base`` and ``neighbors``
+    may pass precomputed ``base_offsets`` and ``neighbor_messages``.
     """
     channel = state.channels[0]
     followers = xp.arange(1, spec.n_followers + 1)
@@ -313,7 +324,9 @@ def leader_estimate(spec: CoreSpec, state: CoreState, xp, base=None) -> LeaderEs
     lead_pos = lead_msg[:, :3] + lead_msg[:, 5:8] * lead_age[:, None]
     lead_psi = lead_msg[:, 4] + lead_msg[:, 9] * lead_age
 
-    payload, age, valid = neighbor_messages(spec, state, xp)
+    if neighbors is None:
+        neighbors = neighbor_messages(spec, state, xp)
+    payload, age, valid = neighbors
     t = state.step * spec.dt
     age_s = age * spec.dt
     nbr_psi = payload[..., 4]
@@ -346,33 +359,35 @@ def formation_offsets_for(spec: CoreSpec, t, nbr_headings, xp, base=None):
     if not spec.formation_rotates:
         return rows
     c, s = xp.cos(nbr_headings), xp.sin(nbr_headings)
-    return xp.stack(
+    return stack_last(
         [c * rows[..., 0] - s * rows[..., 1], s * rows[..., 0] + c * rows[..., 1], rows[..., 2]],
-        axis=-1,
+        xp,
     )
 
 
 def observe(spec: CoreSpec, state: CoreState, xp):
     """(N, obs_dim) float32 observations, built from onboard information only.
 
-    Layout: see ``FormationEnv``'s docstring (and ``spec.observation_layout``).
+    Layout: see ``FormationEnv``'s docstring and docs/env.md.
     """
     sens = spec.sensing
     pos = positions(spec, state, xp)
     psi = headings(spec, state, xp)
+    cos_sin = (xp.cos(psi), xp.sin(psi))
     t = state.step * spec.dt
     base = base_offsets(spec, t, xp)
-    est = leader_estimate(spec, state, xp, base)
+    neighbors = neighbor_messages(spec, state, xp)
+    est = leader_estimate(spec, state, xp, base, neighbors)
     desired = est.position + formation_offsets(spec, t, est.heading, xp, base)
     error = (pos - desired) * spec.vertical_weight
-    error_body = _rotate_to_body(error, psi, xp) * est.known[:, None]
+    error_body = _rotate_to_body(error, psi, xp, cos_sin) * est.known[:, None]
     heading_error = _wrap(psi - est.heading, xp) * est.known
     own_velocity = body_velocities(spec, state, xp)
-    leader_velocity = _rotate_to_body(est.velocity, psi, xp)
+    leader_velocity = _rotate_to_body(est.velocity, psi, xp, cos_sin)
 
-    payload, age, valid = neighbor_messages(spec, state, xp)
-    rel_pos = _rotate_to_body(payload[..., :3] - pos[:, None, :], psi, xp)
-    nbr_velocity = _rotate_to_body(payload[..., 5:8], psi, xp)
+    payload, age, valid = neighbors
+    rel_pos = _rotate_to_body(payload[..., :3] - pos[:, None, :], psi, xp, cos_sin)
+    nbr_velocity = _rotate_to_body(payload[..., 5:8], psi, xp, cos_sin)
     vf = valid[..., None]
     nbr = xp.concatenate(
         [
@@ -386,7 +401,7 @@ def observe(spec: CoreSpec, state: CoreState, xp):
     parts = [
         spec.model_onehot,
         error_body / sens.position_scale,
-        xp.stack([xp.sin(heading_error), xp.cos(heading_error)], axis=-1),
+        stack_last([xp.sin(heading_error), xp.cos(heading_error)], xp),
         own_velocity / sens.velocity_scale,
         leader_velocity / sens.velocity_scale,
         est.known[:, None] * 1.0,
@@ -399,7 +414,7 @@ def observe(spec: CoreSpec, state: CoreState, xp):
         mf = mask[..., None]
         obs_feat = xp.concatenate(
             [
-                _rotate_to_body(rel, psi, xp) * mf / sens.position_scale,
+                _rotate_to_body(rel, psi, xp, cos_sin) * mf / sens.position_scale,
                 (dist / sens.position_scale)[..., None] * mf,
                 mf * 1.0,
             ],

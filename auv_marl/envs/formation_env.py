@@ -55,7 +55,9 @@ class FormationEnv(ParallelEnv):
                             auv5, auv5_full, usv3                                  –
     5–7                     formation error p_i − (p̂_L + δ_i), own yaw frame       /pos
     8–9                     sin, cos of heading error ψ_i − ψ̂_L                    –
-    10–14                   own body velocities ν (model order, zero-padded)       /vel
+    10–14                   own velocity part, zero-padded: ν (dynamic models),
+                            pose rates (double_integrator_auv), last applied
+                            command (kinematic_auv)                               /vel
     15–17                   leader velocity estimate, own yaw frame                /vel
     18                      leader estimate known (1) or not (0)                   –
     19 … 19+8K−1            per neighbour slot: relative position (3, own yaw
@@ -70,8 +72,8 @@ class FormationEnv(ParallelEnv):
 
     The leader estimate p̂_L uses only received messages: the held leader message advanced by
     its age when the agent is pinned, otherwise the a_ij-weighted mean of the neighbours'
-    implied leader positions p_j − δ_j. Scales ``pos``, ``vel``, ``age`` and ``clip`` come from
-    the scenario's ``sensing`` section.
+    implied leader positions p_j + v_j·age − δ_j. Scales ``pos``, ``vel``, ``age`` and ``clip``
+    come from the scenario's ``sensing`` section.
 
     **Reward** per agent = sum of named terms (each ≤ 0, reported in
     ``infos[agent]["reward_terms"]``):
@@ -231,10 +233,15 @@ class FormationEnv(ParallelEnv):
             base_actions = self.base_controller.act(self.local_views())
             controls = self._controls_from(base_actions, source="base_controller")
         else:
-            controls = self._controls_from(actions, source="actions")
-            transmit = np.array(
-                [float(np.asarray(actions[a], dtype=np.float64)[-1]) > 0 for a in self.agents]
-            )
+            stacked = self._stacked_actions(actions)
+            if stacked is None:
+                controls = self._controls_from(actions, source="actions")
+                transmit = np.array(
+                    [float(np.asarray(actions[a], dtype=np.float64)[-1]) > 0 for a in self.agents]
+                )
+            else:
+                controls = self._group_controls(stacked)
+                transmit = stacked[:, -1] > 0
         noise = self._noise()
         new_state, obs, terms, components = self._advance(controls, transmit, noise)
         failure = self._numerical_failure(new_state)
@@ -260,20 +267,26 @@ class FormationEnv(ParallelEnv):
         terminated = collided and self.scenario.terminate_on_collision
         truncated = (not terminated) and new_state.step >= self.scenario.max_steps
         observations, rewards, infos = {}, {}, {}
-        totals = core.total_reward(spec, components, np)
+        totals = core.total_reward(spec, components, np).tolist()
+        named = {k: np.asarray(v).tolist() for k, v in components.items()}
+        error = np.asarray(terms.formation_error).tolist()
+        clearance = np.asarray(terms.obstacle_clearance).tolist()
+        distance = np.asarray(terms.vehicle_distance).tolist()
+        collided_each = np.asarray(terms.collided, dtype=bool).tolist()
+        transmitted = np.asarray(transmit, dtype=bool).tolist()
+        live = set(agents)
         for i, a in enumerate(self.possible_agents):
-            if a not in agents:
+            if a not in live:
                 continue
             observations[a] = self._obs[i]
-            named = {k: float(v[i]) for k, v in components.items()}
-            rewards[a] = float(totals[i])
+            rewards[a] = totals[i]
             infos[a] = {
-                "reward_terms": named,
-                "formation_error": float(terms.formation_error[i]),
-                "obstacle_clearance": float(terms.obstacle_clearance[i]),
-                "vehicle_distance": float(terms.vehicle_distance[i]),
-                "collided": bool(terms.collided[i]),
-                "transmitted": bool(transmit[i]),
+                "reward_terms": {k: v[i] for k, v in named.items()},
+                "formation_error": error[i],
+                "obstacle_clearance": clearance[i],
+                "vehicle_distance": distance[i],
+                "collided": collided_each[i],
+                "transmitted": transmitted[i],
                 "numerical_failure": False,
             }
         terminations = {a: terminated for a in agents}
@@ -291,12 +304,17 @@ class FormationEnv(ParallelEnv):
         """Run the pure core one step: (new state, observations, step terms, reward terms)."""
         spec = self.spec_core
         if self.backend == "numpy":
-            new_state = core.transition(
-                spec, self._state, self._params, controls, transmit, noise, np
-            )
-            obs = core.observe(spec, new_state, np)
-            terms = core.step_terms(spec, new_state, np)
-            components = core.reward_components(spec, terms, new_state.applied, transmit, np)
+            # A diverging state overflows; it is detected and reported by _numerical_failure,
+            # so numpy's floating-point warnings are not the channel for it.
+            with np.errstate(all="ignore"):
+                new_state = core.transition(
+                    spec, self._state, self._params, controls, transmit, noise, np
+                )
+                obs = core.observe(spec, new_state, np)
+                terms = core.step_terms(spec, new_state, np)
+                components = core.reward_components(
+                    spec, terms, new_state.applied, transmit, np
+                )
             return new_state, obs, terms, components
         import jax
 
@@ -337,12 +355,38 @@ class FormationEnv(ParallelEnv):
 
     def _parse_trigger(self, agent: str, action: Any) -> bool:
         value = np.asarray(action)
-        if value.shape not in ((), (1,)) or not np.issubdtype(value.dtype, np.number):
+        numeric = np.issubdtype(value.dtype, np.number) or value.dtype == np.bool_
+        if value.shape not in ((), (1,)) or not numeric:
             raise ValueError(f"agent {agent!r}: trigger action must be 0 or 1, got {action!r}")
         value = value.reshape(())
         if not np.isfinite(value) or value not in (0, 1):
             raise ValueError(f"agent {agent!r}: trigger action must be 0 or 1, got {action!r}")
         return bool(value == 1)
+
+    def _stacked_actions(self, actions: dict[str, Any]) -> np.ndarray | None:
+        """(N, m + 1) float64 actions in agent order when all are well-formed, else None.
+
+        None sends the caller to the per-agent checks of ``_controls_from``, which name the
+        offending agent.
+        """
+        if len(self.agents) != len(self.possible_agents):
+            return None
+        try:
+            stacked = np.asarray([actions[a] for a in self.possible_agents], dtype=np.float64)
+        except (TypeError, ValueError, KeyError):
+            return None
+        expected = (len(self.possible_agents), self.spec_core.max_input_dim + 1)
+        if stacked.shape != expected or not np.isfinite(stacked).all():
+            return None
+        return stacked
+
+    def _group_controls(self, stacked: np.ndarray) -> tuple:
+        """Per-group physical controls from well-formed stacked actions (see ``_controls_from``)."""
+        return tuple(
+            np.clip(stacked[g.start : g.start + g.count, : g.model.input_dim], -1.0, 1.0)
+            * g.input_limit
+            for g in self.spec_core.groups
+        )
 
     def _controls_from(self, actions: dict[str, Any], source: str) -> tuple:
         spec = self.spec_core

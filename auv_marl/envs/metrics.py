@@ -17,10 +17,11 @@ CONVERGENCE_THRESHOLD_M = 0.5
 class EpisodeMetrics:
     """Accumulates the team's episode metrics.
 
-    ``summary()`` keys: ``steps``, ``time_s``, ``formation_rmse`` (over all agents and steps
-    after reset), ``final_formation_error`` (max over agents), ``convergence_time_s`` (first
-    time after which every agent's error stays below ``CONVERGENCE_THRESHOLD_M``; None if
-    never), ``min_clearance`` (min obstacle signed distance, inf without obstacles),
+    ``summary()`` keys: ``steps``, ``time_s``, ``formation_rmse`` (over all agents and recorded
+    states, the reset state included), ``final_formation_error`` (max over agents),
+    ``convergence_time_s`` (first time after which every agent's error stays below
+    ``CONVERGENCE_THRESHOLD_M``; None if never), ``min_clearance`` (min obstacle signed
+    distance, inf without obstacles),
     ``min_inter_vehicle_distance``, ``collisions`` (agent-steps in collision),
     ``transmissions`` (follower broadcasts), ``transmissions_per_agent``,
     ``transmission_rate`` (per agent per step), ``control_effort`` (mean of (τ/τ_max)²),
@@ -50,14 +51,16 @@ class EpisodeMetrics:
     ) -> None:
         """Record one state (``transmit``/``applied`` None for the initial state)."""
         errors = np.asarray(terms.formation_error)
-        self.sq_error_sum += float(np.sum(errors**2))
+        self.sq_error_sum += float((errors**2).sum())
         self.error_samples += errors.size
-        self.max_error_series.append(float(np.max(errors)))
-        self.min_clearance = min(self.min_clearance, float(np.min(terms.obstacle_clearance)))
-        self.min_vehicle_distance = min(
-            self.min_vehicle_distance, float(np.min(terms.vehicle_distance))
+        self.max_error_series.append(float(errors.max()))
+        self.min_clearance = min(
+            self.min_clearance, float(np.asarray(terms.obstacle_clearance).min())
         )
-        self.collisions += int(np.sum(terms.collided))
+        self.min_vehicle_distance = min(
+            self.min_vehicle_distance, float(np.asarray(terms.vehicle_distance).min())
+        )
+        self.collisions += int(np.asarray(terms.collided).sum())
         positions = np.asarray(terms.positions)
         if self._last_positions is not None:
             self.path_length += np.linalg.norm(positions - self._last_positions, axis=-1)
@@ -68,8 +71,8 @@ class EpisodeMetrics:
         self.transmissions += np.asarray(transmit, dtype=int)
         for group, a in zip(self.spec.groups, applied):
             ratio = np.abs(a) / group.input_limit
-            self.effort_sum += float(np.sum(np.mean(ratio**2, axis=-1)))
-            self.saturated += int(np.sum(np.any(ratio >= 1.0 - 1e-9, axis=-1)))
+            self.effort_sum += float((ratio**2).mean(axis=-1).sum())
+            self.saturated += int((ratio >= 1.0 - 1e-9).any(axis=-1).sum())
 
     def convergence_time(self, threshold: float = CONVERGENCE_THRESHOLD_M) -> float | None:
         """First time after which every agent's formation error stays below ``threshold``."""

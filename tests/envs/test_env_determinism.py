@@ -94,16 +94,8 @@ def test_same_seed_same_rollout_across_processes(helpers):
     assert digests[0] == digests[1] == here
 
 
-PICKLE_BUG = pytest.mark.xfail(
-    strict=True, raises=TypeError,
-    reason="BUG: FormationEnv cannot be pickled or deep-copied: VehicleModel.presets is a "
-    "types.MappingProxyType (dynamics/kinematic.py:136, auv5.py:344, usv3.py:304, "
-    "double_integrator.py:175), which pickle rejects. Fix: give VehicleModel "
-    "(dynamics/base.py:166) __reduce__ returning (get_model, (self.name,)).",
-)
 
 
-@PICKLE_BUG
 @pytest.mark.parametrize("action_mode", ["control", "trigger"])
 def test_pickle_round_trip_reproduces_the_future(action_mode, helpers):
     env = auv_marl.make_env("stress_hetero_16", action_mode=action_mode, max_steps=400)
@@ -119,7 +111,6 @@ def test_pickle_round_trip_reproduces_the_future(action_mode, helpers):
     helpers.assert_identical(env.episode_metrics(), clone.episode_metrics())
 
 
-@PICKLE_BUG
 def test_pickle_of_a_rendering_env_drops_the_renderer():
     env = auv_marl.make_env("training_small", render_mode="rgb_array", max_steps=10)
     env.reset(seed=0)

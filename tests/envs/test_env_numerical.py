@@ -95,14 +95,6 @@ def test_diverging_yaml_scenario(tmp_path):
     assert all(i["numerical_failure"] is True for i in infos.values())
 
 
-@pytest.mark.xfail(
-    strict=True, raises=RuntimeWarning,
-    reason="BUG: the numpy backend lets overflow/invalid RuntimeWarnings escape while the "
-    "state diverges (formation_env.py _advance, the numpy branch), so under "
-    "warnings-as-errors (pytest -W error, PettingZoo tests) the documented numerical_failure "
-    "path is never reached. Fix: wrap the numpy branch of FormationEnv._advance in "
-    "`with np.errstate(all='ignore'):` (failures are detected by _numerical_failure).",
-)
 def test_numerical_failure_is_reported_not_warned():
     env = auv_marl.make_env(_diverging_scenario())
     with warnings.catch_warnings():
