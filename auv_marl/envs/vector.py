@@ -4,8 +4,9 @@
 (``jax.vmap`` over the env axis of ``core.transition`` / ``core.observe`` /
 ``core.step_terms`` / ``core.reward_components`` — the very functions the numpy env runs).
 Randomness comes from ``jax.random`` (one key per env); each copy starts from its own seed.
-Episodes auto-reset: a copy that terminates or truncates is reset inside the same call, and
-the observation that ended its episode is returned in ``final_observation``.
+Episodes auto-reset: a copy that terminates or truncates is reset before ``step`` returns
+(a second jitted call, made only on steps where some copy ended), and the observation that
+ended its episode is returned in ``final_observation``.
 
 Differences from the numpy env, by design: the per-episode model-uncertainty draw is made
 once per copy at construction (numpy, seeded) and kept across auto-resets; there is no
@@ -134,6 +135,8 @@ class BatchedFormationEnv:
         self._key = jax.random.PRNGKey(seed)
         self._reset_fn = jax.jit(jax.vmap(self._reset_one))
         self._step_fn = jax.jit(jax.vmap(self._step_one))
+        self._step_shared = jax.jit(jax.vmap(lambda s, k, a: self._step_one(s, k, None, a)))
+        self._reset_done_fn = jax.jit(self._reset_done)
         self._state = None
         self._steps = None
 
@@ -206,7 +209,6 @@ class BatchedFormationEnv:
     def _step_one(self, state, key, params, actions):
         jax, jnp = self._jax, self._jnp
         spec = self.spec
-        k_noise, k_reset = jax.random.split(key)
         if self.action_mode == "trigger":
             controls = self.base_controls(spec, state, jnp)
             transmit = actions[..., 0] > 0.5
@@ -218,19 +220,27 @@ class BatchedFormationEnv:
             self._params_or_nominal(params),
             controls,
             transmit,
-            self._noise(k_noise),
+            self._noise(key),
             jnp,
         )
         collided = jnp.any(out.terms.collided) & spec.scenario.terminate_on_collision
         terminated = collided | ~out.finite
         truncated = (~terminated) & (out.state.step >= spec.scenario.max_steps)
-        done = terminated | truncated
-        fresh, fresh_obs = self._reset_one(k_reset)
-        next_state = jax.tree_util.tree_map(lambda a, b: jnp.where(done, a, b), fresh, out.state)
         safe_obs = jnp.where(out.finite, out.observation, 0.0).astype(jnp.float32)
-        obs = jnp.where(done, fresh_obs, safe_obs)
         reward = jnp.where(out.finite, out.reward, 0.0)
-        return next_state, obs, reward, terminated, truncated, safe_obs
+        return out.state, safe_obs, reward, terminated, truncated
+
+    def _reset_done(self, state, obs, done, keys):
+        """Replace the copies flagged ``done`` by fresh episodes (vmapped, jitted)."""
+        jnp = self._jnp
+        fresh, fresh_obs = self._jax.vmap(self._reset_one)(keys)
+
+        def pick(new, old):
+            mask = jnp.reshape(done, done.shape + (1,) * (old.ndim - 1))
+            return jnp.where(mask, new, old)
+
+        merged = self._jax.tree_util.tree_map(pick, fresh, state)
+        return merged, pick(fresh_obs, obs)
 
     # ---------------------------------------------------------------- public API
     def reset(self, seed: int | None = None):
@@ -258,16 +268,19 @@ class BatchedFormationEnv:
             raise ValueError(f"actions: shape {actions.shape}, expected {expected}")
         if not bool(jnp.all(jnp.isfinite(actions))):
             raise ValueError("actions: contain NaN or inf")
-        self._key, sub = jax.random.split(self._key)
-        keys = jax.random.split(sub, self.n_envs)
+        self._key, k_step, k_reset = jax.random.split(self._key, 3)
+        keys = jax.random.split(k_step, self.n_envs)
         if self.params is None:
-            fn = jax.vmap(lambda s, k, a: self._step_one(s, k, None, a))
-            if not hasattr(self, "_step_shared"):
-                self._step_shared = jax.jit(fn)
             result = self._step_shared(self._state, keys, actions)
         else:
             result = self._step_fn(self._state, keys, self.params, actions)
-        self._state, obs, reward, terminated, truncated, final_obs = result
+        state, final_obs, reward, terminated, truncated = result
+        done = np.asarray(terminated) | np.asarray(truncated)
+        obs = final_obs
+        if done.any():  # auto-reset only when some copy ended: most steps skip this work
+            reset_keys = jax.random.split(k_reset, self.n_envs)
+            state, obs = self._reset_done_fn(state, final_obs, jnp.asarray(done), reset_keys)
+        self._state = state
         return obs, reward, terminated, truncated, {"final_observation": final_obs}
 
     @property
