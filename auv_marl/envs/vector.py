@@ -207,7 +207,7 @@ class BatchedFormationEnv:
         return state, core.observe(self.spec, state, self._jnp)
 
     def _step_one(self, state, key, params, actions):
-        jax, jnp = self._jax, self._jnp
+        jnp = self._jnp
         spec = self.spec
         if self.action_mode == "trigger":
             controls = self.base_controls(spec, state, jnp)
