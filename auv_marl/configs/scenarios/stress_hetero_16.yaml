@@ -5,8 +5,10 @@ paper: "stress scenario (no paper): heterogeneous team, currents, loss and delay
 description: >
   Virtual leader on a straight surface line; 8 WL-2 AUVs and 8 CyberShip II USVs on a ring of
   radius 14 m; acoustic propagation delay (range / 1500 m/s, 0.2 s processing), Gilbert-
-  Elliott bursts, 60 m range limit, messages older than 20 steps dropped; a Gauss-Markov
-  current and two obstacles near the path.
+  Elliott bursts, 60 m range limit, copies delayed more than 20 steps dropped (never within
+  60 m at 0.05 s steps: the acoustic delay stays below 6 steps); a Gauss-Markov current; two
+  obstacles ahead on the path (x = 40 m and 70 m; within the default 1000 steps the leader
+  reaches x = 25 m, so longer runs are needed to meet them).
 dt: 0.05
 max_steps: 1000
 seed: 0

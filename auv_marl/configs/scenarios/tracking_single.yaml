@@ -5,10 +5,10 @@ paper: "tracking scenario (no paper): one vehicle, helix reference, obstacles"
 description: >
   Virtual leader on the helix [15 cos(0.1 t), 15 sin(0.1 t), -10 - 0.05 t] (tangent heading);
   the single kinematic AUV must sit on the leader (offset 0) and starts at a random pose near
-  the start of the path. Two spheres and a vertical cylinder lie 2-2.5 m beside the path
-  (1-1.5 m clearance); touching one (clearance below vehicle_radius) ends the episode. The
-  AUV hears the leader directly (star graph) and has no neighbours, so its transmit
-  component has no effect; the comm weight is 0, so it costs nothing either.
+  the start of the path. Two spheres and a vertical cylinder have their centres / axis
+  2-2.5 m beside the path (surfaces 1.0-1.5 m from it); touching one (clearance below
+  vehicle_radius) ends the episode. The AUV hears the leader directly (star graph) and has no
+  neighbours, so its transmit component has no effect, and the comm weight is 0.
 dt: 0.1
 max_steps: 300
 seed: 0
