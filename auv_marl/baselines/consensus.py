@@ -11,7 +11,8 @@ and b_ij / b_v0i those of the **velocity** channel graph (L_v, L_v0). Everything
 uses of another vehicle is the last message it *received* on that channel; "(k − τ)" is that
 message's age, so the follower pairs each received ξ_j(k − τ) with its own ξ_i(k − τ) from
 its own history (the relative measurement of eq. 18 is taken at the delayed instant).
-Messages older than ``max_delay_steps`` (M̄) are stale and dropped from the sums (SPEC §2:
+Pitch and yaw differences are wrapped to (−π, π] (the leader's tangent heading is reported
+wrapped). Messages older than ``max_delay_steps`` (M̄) are stale and dropped from the sums (SPEC §2:
 unbounded delays are capped). S_U is the radial constraint operator onto the agent's
 star-shaped input set (``input_sets.radial_projection``; the paper's set by default).
 
@@ -130,11 +131,14 @@ class LMIConsensus:
                 self._counts["stale_dropped"] += 1
                 continue
             own = own_history[-1 - int(age)][part] - offsets[view.index][part]
-            if sender == 0:
-                total -= weight * (own - payload[part])
-            else:
-                other = payload[part] - offsets[sender - 1][part]
-                total += weight * (other - own)
+            other = payload[part] - (0.0 if sender == 0 else offsets[sender - 1][part])
+            difference = other - own
+            if part.start == 0:  # pitch and yaw differences are angles: wrap to (−π, π]
+                angles = difference[3:5]
+                difference = np.concatenate(
+                    [difference[:3], np.arctan2(np.sin(angles), np.cos(angles))]
+                )
+            total += weight * difference
         return total
 
     def act(self, views: dict[str, Any]) -> dict[str, np.ndarray]:

@@ -32,7 +32,9 @@ def _errors(env: Any) -> np.ndarray:
     followers = np.asarray(core.group_messages(spec, state, np))
     offsets = spec.formation.offsets(state.step * spec.dt, 0.0, np)
     target = leader[None, :] + np.concatenate([offsets, np.zeros((len(offsets), 7))], axis=1)
-    return np.linalg.norm(followers - target, axis=1)
+    error = followers - target
+    angles = np.arctan2(np.sin(error[:, 3:5]), np.cos(error[:, 3:5]))  # pitch, yaw wrapped
+    return np.linalg.norm(np.concatenate([error[:, :3], angles, error[:, 5:]], axis=1), axis=1)
 
 
 def run_consensus(scenario: Any, steps: int, seed: int, **policy_params: Any) -> dict[str, Any]:

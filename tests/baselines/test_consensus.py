@@ -47,3 +47,23 @@ def test_reset_names_what_the_scenario_lacks():
     env.reset(seed=0)
     with pytest.raises(ValueError, match="not reachable"):
         LMIConsensus().reset(env, 0)
+
+
+def test_yaw_consensus_takes_the_short_way_across_pi():
+    """Leader at ψ = π − 0.1, follower at −π + 0.1: the yaw term must be −0.2 (not +6.08)."""
+    from collections import deque
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    held = SimpleNamespace(senders=np.array([0]), payload=np.array([[0, 0, 0, 0, np.pi - 0.1,
+                                                                     0, 0, 0, 0, 0]], float),
+                           age_steps=np.array([0]), valid=np.array([True]),
+                           weights=np.array([1.0]))
+    view = SimpleNamespace(messages={"position": held}, index=0)
+    own = np.zeros(10)
+    own[4] = -np.pi + 0.1
+    policy = LMIConsensus()
+    policy._counts = {"stale_dropped": 0}
+    term = policy._consensus(view, "position", deque([own]), np.zeros((1, 10)), slice(0, 5))
+    assert term[4] == pytest.approx(-0.2)
