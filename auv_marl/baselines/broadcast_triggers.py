@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from auv_marl.baselines.policy import make_policy, register_policy
+from auv_marl.baselines.triggers import PeriodicTrigger, RelativeThresholdTrigger
 
 
 def parse_trigger(spec: str) -> tuple[str, float]:
@@ -69,7 +70,15 @@ class TriggeredPolicy:
         self._dt = env.spec_core.dt
         self._sent: dict[str, tuple[np.ndarray, np.ndarray, int]] = {}
         self._pending: dict[str, bool] = {}
+        self._rules = {agent: self._make_rule() for agent in env.possible_agents}
         self._transmissions = 0
+
+    def _make_rule(self) -> Any:
+        """Build one ``baselines.triggers`` rule: deviation ≥ ε (or silence), or every K steps."""
+        if self.rule == "periodic":
+            return PeriodicTrigger(int(self.parameter))
+        return RelativeThresholdTrigger(rel=0.0, floor=self.parameter, min_steps=1,
+                                        max_steps=self.max_silence)
 
     @staticmethod
     def _world_velocity(view: Any) -> np.ndarray:
@@ -91,16 +100,12 @@ class TriggeredPolicy:
     def _decide(self, agent: str, view: Any) -> bool:
         if self._pending.pop(agent, False):
             self._sent[agent] = (view.position.copy(), self._world_velocity(view), view.step)
-        if self.rule == "periodic":
-            return view.step % int(self.parameter) == 0
-        if agent not in self._sent:
-            return True
-        position, velocity, step = self._sent[agent]
-        age = view.step - step
-        if age >= self.max_silence:
-            return True
-        predicted = position + velocity * age * self._dt
-        return bool(np.linalg.norm(view.position - predicted) > self.parameter)
+        deviation = np.inf
+        if agent in self._sent:
+            position, velocity, step = self._sent[agent]
+            predicted = position + velocity * (view.step - step) * self._dt
+            deviation = float(np.linalg.norm(view.position - predicted))
+        return self._rules[agent].decide(view.step, deviation)
 
     def act(self, views: dict[str, Any]) -> dict[str, np.ndarray]:
         """Base actions with the transmit component set by the trigger rule."""

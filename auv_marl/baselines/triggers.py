@@ -26,18 +26,13 @@ Rules:
   usual relative event-triggered transmission rule, e.g. Tabuada 2007), with optional minimum
   and maximum inter-event times.
 
-:class:`TriggeredTransmit` plugs any rule into any policy as the scripted counterpart of a
-learned trigger: it replaces the transmit component of the base policy's actions (control
-mode) and gives the ``Discrete(2)`` decisions of ``action_mode="trigger"``.
+:class:`~auv_marl.baselines.broadcast_triggers.TriggeredPolicy` plugs these rules into any
+policy's state broadcast, as the scripted counterpart of a learned trigger.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from typing import Any
-
-import numpy as np
 
 
 class _Rule:
@@ -151,55 +146,3 @@ class RelativeThresholdTrigger(_Rule):
 
     def _condition(self, deviation: float, reference: float) -> bool:
         return deviation >= self.rel * abs(reference) + self.floor
-
-
-class TriggeredTransmit:
-    """Drive a policy's state broadcast by a trigger rule (one rule per agent).
-
-    The watched deviation is ‖x − x_sent‖ (own position and heading against what was last
-    broadcast), the reference ‖x‖.  Use ``act`` in control mode (the base policy's transmit
-    component is replaced) or ``decisions`` for ``action_mode="trigger"``.
-
-    Args:
-        base: the base Policy producing the control.
-        make_rule: factory of a fresh trigger rule.
-
-    """
-
-    def __init__(self, base: Any, make_rule: Callable[[], Any]) -> None:
-        self.base, self.make_rule = base, make_rule
-        self.name = f"{getattr(base, 'name', 'policy')}+trigger"
-        self._rules: dict[str, Any] = {}
-        self._sent: dict[str, np.ndarray] = {}
-
-    def reset(self, env: Any, seed: int | None) -> None:
-        """Reset the base policy and one fresh rule per agent."""
-        self.base.reset(env, seed)
-        self._rules = {a: self.make_rule() for a in env.possible_agents}
-        self._sent = {}
-
-    def decisions(self, views: dict[str, Any]) -> dict[str, int]:
-        """``{agent: 0 or 1}`` transmit decisions for ``views`` (trigger mode)."""
-        out = {}
-        for agent, view in views.items():
-            x = np.concatenate([view.position, [view.heading]])
-            last = self._sent.get(agent)
-            deviation = math.inf if last is None else float(np.linalg.norm(x - last))
-            fire = self._rules[agent].decide(view.step, deviation, float(np.linalg.norm(x)))
-            if fire:
-                self._sent[agent] = x
-            out[agent] = int(fire)
-        return out
-
-    def act(self, views: dict[str, Any]) -> dict[str, np.ndarray]:
-        """Return base actions with the transmit component set by the rule (control mode)."""
-        actions = self.base.act(views)
-        for agent, fire in self.decisions(views).items():
-            action = np.array(actions[agent], dtype=np.float32)
-            action[-1] = 1.0 if fire else -1.0
-            actions[agent] = action
-        return actions
-
-    def stats(self) -> dict[str, Any]:
-        """Return base stats plus ``triggers`` per agent."""
-        return {**self.base.stats(), "triggers": {a: r.events for a, r in self._rules.items()}}
