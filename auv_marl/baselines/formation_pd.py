@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from auv_marl.baselines.policy import action_size, register_policy
+from auv_marl.baselines.policy import action_size, control_action, register_policy
 
 UNDERACTUATED_ROWS = (0, 3, 4)  # ν rows (u, q, r) driven by τ = [τ_u, τ_q, τ_r] of "auv5"
 
@@ -70,12 +70,9 @@ class FormationPD:
         for agent, view in views.items():
             group = self._groups[agent]
             tau = self._control(view, group)
-            action = np.zeros(self._size, dtype=np.float32)
-            action[: tau.size] = np.clip(tau / group.input_limit, -1.0, 1.0)
             send = view.step % self.transmit_period == 0
-            action[-1] = 1.0 if send else -1.0
             self._transmissions += int(send)
-            actions[agent] = action
+            actions[agent] = control_action(self._size, tau / group.input_limit, send)
         return actions
 
     def stats(self) -> dict[str, Any]:

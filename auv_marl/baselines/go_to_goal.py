@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from auv_marl.baselines.policy import action_size, register_policy
+from auv_marl.baselines.policy import action_size, control_action, register_policy
 
 
 @register_policy("go_to_goal")
@@ -66,10 +66,7 @@ class GoToGoal:
             world = error / max(dist, 1e-9) * min(self.cruise_speed, self.k_p * dist)
             c, s = np.cos(view.heading), np.sin(view.heading)
             body = np.array([c * world[0] + s * world[1], -s * world[0] + c * world[1], world[2]])
-            action = np.zeros(self._size, dtype=np.float32)
-            action[:3] = np.clip(body / self._limits[agent][:3], -1.0, 1.0)
-            action[-1] = 1.0
-            out[agent] = action
+            out[agent] = control_action(self._size, body / self._limits[agent][:3], True)
         return out
 
     def stats(self) -> dict[str, Any]:

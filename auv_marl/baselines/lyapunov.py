@@ -43,7 +43,7 @@ from typing import Any
 
 import numpy as np
 
-from auv_marl.baselines.policy import action_size, register_policy
+from auv_marl.baselines.policy import action_size, control_action, register_policy
 
 
 def _rotation(theta: float, psi: float) -> np.ndarray:
@@ -113,10 +113,7 @@ class LyapunovBackstepping:
         for agent, view in views.items():
             group = self._groups[agent]
             tau = self.control(view, group)
-            action = np.zeros(self._size, dtype=np.float32)
-            action[:3] = np.clip(tau / group.input_limit, -1.0, 1.0)
-            action[-1] = 1.0
-            out[agent] = action
+            out[agent] = control_action(self._size, tau / group.input_limit, True)
         return out
 
     # ------------------------------------------------------------------ law

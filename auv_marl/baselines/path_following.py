@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 
 from auv_marl.baselines.messaging import PolicyChannel
-from auv_marl.baselines.policy import action_size, register_policy
+from auv_marl.baselines.policy import action_size, control_action, register_policy
 
 
 def _wrap(angle: float) -> float:
@@ -137,12 +137,11 @@ class CoopPathFollowing:
             c, s = np.cos(view.heading), np.sin(view.heading)
             body = np.array([c * world[0] + s * world[1], -s * world[0] + c * world[1],
                              world[2]])
-            action = np.zeros(self._size, dtype=np.float32)
             limit = self._limits[agent]
-            action[:3] = np.clip(body / limit[:3], -1.0, 1.0)
-            action[3] = np.clip(self.k_yaw * _wrap(self._yaw - view.heading) / limit[3], -1, 1)
-            action[-1] = -1.0  # no state broadcast: only γ is exchanged
-            out[agent] = action
+            yaw_rate = self.k_yaw * _wrap(self._yaw - view.heading)
+            inputs = np.append(body / limit[:3], yaw_rate / limit[3])
+            # No state broadcast: only γ is exchanged.
+            out[agent] = control_action(self._size, inputs, False)
         self.gamma = self.gamma + rates * self.dt
         transmit = self._trigger(step)
         self._sent_value = np.where(transmit, self.gamma, self._sent_value)

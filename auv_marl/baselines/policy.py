@@ -70,6 +70,24 @@ def action_size(env: Any) -> int:
     return env.spec_core.max_input_dim + 1
 
 
+def control_action(size: int, normalized_inputs: np.ndarray, transmit: bool) -> np.ndarray:
+    """A control-mode action of length ``size`` (float32).
+
+    The first ``len(normalized_inputs)`` components are the inputs divided by their limits,
+    clipped to [−1, 1] (what the env would do to them); the components after them, up to the
+    last, are 0 (inputs a smaller vehicle of a heterogeneous team does not have); the last is
+    the transmit component, +1 to broadcast this step and −1 not to.
+    """
+    inputs = np.asarray(normalized_inputs, dtype=float)
+    if inputs.ndim != 1 or inputs.size > size - 1:
+        raise ValueError(f"control_action: expected at most {size - 1} inputs in a 1-D array, "
+                         f"got shape {inputs.shape}")
+    action = np.zeros(size, dtype=np.float32)
+    action[: inputs.size] = np.clip(inputs, -1.0, 1.0)
+    action[-1] = 1.0 if transmit else -1.0
+    return action
+
+
 @register_policy("zero")
 class ZeroPolicy:
     """No control input and no transmission."""

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from auv_marl.baselines.policy import action_size, register_policy
+from auv_marl.baselines.policy import action_size, control_action, register_policy
 from auv_marl.baselines.pt_adrc.agent import AgentController, ControllerConfig
 from auv_marl.baselines.pt_adrc.laws import LawGains
 from auv_marl.baselines.pt_adrc.observers import ESOGains, TDGains
@@ -149,14 +149,11 @@ class PTADRCFamily:
                 offsets, offset_rates = self._offsets(view.t)
             ctrl = self._agents[agent]
             tau = ctrl.step(view, offsets, offset_rates)
-            action = np.zeros(self._size, dtype=np.float32)
             scaled = tau / ctrl.cfg.limit
-            action[:3] = scaled
-            action[-1] = 1.0
             self._transmissions += 1
             self._saturated += int(np.any(np.abs(scaled) >= 1.0 - 1e-9))
             self._inputs += 1
-            actions[agent] = action
+            actions[agent] = control_action(self._size, scaled, True)
         return actions
 
     def stats(self) -> dict[str, Any]:
