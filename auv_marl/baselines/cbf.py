@@ -69,6 +69,12 @@ class ClfCbfFilter:
         robust_margin: Tightening of every CBF row [m/s].
         neighbor_range: Neighbours farther than this [m] are ignored.
         slack_penalty: ρ, weight of the CBF slack of the infeasibility fallback.
+        warm_start: Pass each agent's previously active rows (matched by what they are:
+            obstacle, neighbour, CLF) to the QP as a guessed face (see
+            ``qp.solve_projection_qp``). The solution is the same; only the time changes:
+            in B it cuts the correcting solves around ``formation_pd`` by about a quarter
+            and slows the tail around ``go_to_goal``, whose faces change more often
+            (docs/baselines/clf_cbf.md), hence off by default.
 
     """
 
@@ -78,7 +84,8 @@ class ClfCbfFilter:
                  alpha: float = 1.0, clf_rate: float = 0.2, clf_penalty: float = 1.0,
                  use_clf: bool = True, obstacle_clearance: float | None = None,
                  vehicle_clearance: float | None = None, robust_margin: float = 0.1,
-                 neighbor_range: float = 10.0, slack_penalty: float = 1e4) -> None:
+                 neighbor_range: float = 10.0, slack_penalty: float = 1e4,
+                 warm_start: bool = False) -> None:
         if isinstance(nominal, str):
             nominal = make_policy(nominal, **(nominal_params or {}))
         elif nominal_params:
@@ -93,6 +100,7 @@ class ClfCbfFilter:
         self.obstacle_clearance, self.vehicle_clearance = obstacle_clearance, vehicle_clearance
         self.robust_margin, self.neighbor_range = robust_margin, neighbor_range
         self.slack_penalty = slack_penalty
+        self.warm_start = warm_start
         self._reset_counters()
 
     def _reset_counters(self) -> None:
@@ -102,6 +110,7 @@ class ClfCbfFilter:
         self._active_steps = 0
         self._infeasible: list[tuple[int, str, float]] = []
         self._max_correction = 0.0
+        self._previous_active: dict[str, tuple] = {}  # agent -> keys of its last active rows
 
     # ------------------------------------------------------------------ protocol
     def reset(self, env: Any, seed: int | None) -> None:
@@ -160,23 +169,26 @@ class ClfCbfFilter:
         }
 
     # ------------------------------------------------------------------ QP
-    def constraints(self, view: Any, p_ref: np.ndarray,
-                    v_ref: np.ndarray) -> tuple[np.ndarray, np.ndarray, int]:
-        """Rows ``A x ≥ b`` over x = [b_u, b_v, b_w, δ]; returns (A, b, number of CBF rows).
+    def constraints(self, view: Any, p_ref: np.ndarray, v_ref: np.ndarray
+                    ) -> tuple[np.ndarray, np.ndarray, int, list[tuple]]:
+        """Rows ``A x ≥ b`` over x = [b_u, b_v, b_w, δ].
 
-        The input bounds |b| ≤ limit are passed to the solver as bounds, not rows.
+        Returns (A, b, number of CBF rows, row keys): the key of a row says what it is,
+        ``("obstacle", j)``, ``("vehicle", sender)`` or ``("clf",)``, so that rows can be
+        matched across steps. The input bounds |b| ≤ limit are passed to the solver as
+        bounds, not rows.
         """
         c, s = np.cos(view.heading), np.sin(view.heading)
         rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])  # world ← body
-        rows, rhs = [], []
+        rows, rhs, keys = [], [], []
         p = view.position
         if self._obstacles.n_obstacles:
             sd, grad = self._obstacles.signed_distance_and_gradient(p[None, :])
-            near = sd[0] < self._sensing
-            for h, n in zip(sd[0][near] - self._d_obs, grad[0][near]):
-                rows.append(np.append(n @ rot, 0.0))  # n_jᵀ R b ≥ −α h_j + margin
-                rhs.append(-self.alpha * h + self.robust_margin)
-        for p_k, v_k in self._neighbors(view):
+            for j in np.flatnonzero(sd[0] < self._sensing):
+                rows.append(np.append(grad[0][j] @ rot, 0.0))  # n_jᵀ R b ≥ −α h_j + margin
+                rhs.append(-self.alpha * (sd[0][j] - self._d_obs) + self.robust_margin)
+                keys.append(("obstacle", int(j)))
+        for sender, p_k, v_k in self._neighbors(view):
             diff = p - p_k
             dist = float(np.linalg.norm(diff))
             if dist > self.neighbor_range or dist < 1e-9:
@@ -184,26 +196,32 @@ class ClfCbfFilter:
             n = diff / dist
             rows.append(np.append(n @ rot, 0.0))  # n_kᵀ(R b − v_k) ≥ −α h_k + margin
             rhs.append(float(n @ v_k) - self.alpha * (dist - self._d_veh) + self.robust_margin)
+            keys.append(("vehicle", sender))
         n_cbf = len(rows)
         if self.use_clf:
             e = p - p_ref
             v = 0.5 * float(e @ e)
             rows.append(np.append(-(e @ rot), 1.0))  # −eᵀR b + δ ≥ λV − eᵀ v_ref
             rhs.append(self.clf_rate * v - float(e @ v_ref))
+            keys.append(("clf",))
         a = np.array(rows, float) if rows else np.zeros((0, 4))
-        return a, np.array(rhs, float), n_cbf
+        return a, np.array(rhs, float), n_cbf, keys
 
     def filter_velocity(self, view: Any, b_nom: np.ndarray, limit: np.ndarray,
                         p_ref: np.ndarray, v_ref: np.ndarray) -> np.ndarray:
         """Solve the CLF–CBF QP for one agent; returns the safe body velocity (3,)."""
-        a, b, n_cbf = self.constraints(view, p_ref, v_ref)
+        a, b, n_cbf, keys = self.constraints(view, p_ref, v_ref)
         x0 = np.append(np.clip(b_nom, -limit, limit), 0.0)
         weights = np.array([1.0, 1.0, 1.0, self.clf_penalty])
         upper = np.append(limit, np.inf)
         lower = -upper
+        guess = self._guess(view.agent, keys) if self.warm_start else ()
         start = time.perf_counter()
-        result = solve_projection_qp(x0, weights, a, b, lower, upper)
+        result = solve_projection_qp(x0, weights, a, b, lower, upper, warm_start=guess)
         self._qp_times.append(time.perf_counter() - start)
+        if self.warm_start:
+            self._previous_active[view.agent] = tuple(keys[j] for j in result.active
+                                                      if j < len(keys))
         self._qp_corrected.append(bool(result.active) or not result.feasible)
         self._solves += 1
         x = result.x
@@ -213,6 +231,19 @@ class ClfCbfFilter:
         self._active_steps += int(any(i < n_cbf for i in result.active))
         self._max_correction = max(self._max_correction, correction)
         return x[:3]
+
+    def _guess(self, agent: str, keys: list[tuple]) -> tuple[int, ...]:
+        """Indices, in this step's QP, of the rows active in the agent's previous QP.
+
+        Rows are matched by key. Bounds are left out of the guess: a saturated input often
+        flips from one bound to the other between steps (measured in B: the heave input of
+        the ``go_to_goal`` nominal), and a guess is only worth its check when it holds.
+        """
+        previous = self._previous_active.get(agent)
+        if not previous:
+            return ()
+        index = {key: j for j, key in enumerate(keys)}
+        return tuple(index[key] for key in previous if key in index)
 
     def _slack_fallback(self, a: np.ndarray, b: np.ndarray, n_cbf: int, x0: np.ndarray,
                         weights: np.ndarray, lower: np.ndarray, upper: np.ndarray,
@@ -229,8 +260,8 @@ class ClfCbfFilter:
             return np.zeros(4)
         return result.x[:4]
 
-    def _neighbors(self, view: Any) -> list[tuple[np.ndarray, np.ndarray]]:
-        """Freshest held (position, velocity) per neighbour, extrapolated over its age."""
+    def _neighbors(self, view: Any) -> list[tuple[int, np.ndarray, np.ndarray]]:
+        """Freshest held (sender, position, velocity) per neighbour, extrapolated over its age."""
         best: dict[int, tuple[int, np.ndarray, np.ndarray]] = {}
         own_node = view.index + 1
         for messages in view.messages.values():
@@ -242,4 +273,4 @@ class ClfCbfFilter:
                     velocity = np.asarray(payload[5:8], float)
                     position = np.asarray(payload[:3], float) + velocity * age * view.dt
                     best[int(sender)] = (int(age), position, velocity)
-        return [(p, v) for _, p, v in best.values()]
+        return [(sender, p, v) for sender, (_, p, v) in best.items()]

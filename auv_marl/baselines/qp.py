@@ -12,24 +12,39 @@ as bounds (their normals are unit vectors: a slack or inner product is one subtr
 not as dense rows.
 
 With the change of variables y = W^{1/2} x the problem becomes a Euclidean projection of y₀
-onto {y : Ā y ≥ b, W^{1/2} lower ≤ y ≤ W^{1/2} upper}, Ā = A W^{-1/2}, which the dual
-method of Goldfarb & Idnani (Math. Prog. 27, 1983) solves exactly in finitely many steps:
-start from the unconstrained minimum y₀, add the most violated constraint p (largest
-violation relative to the norm of its normal n_p), step along z, the projection of n_p onto
-the orthogonal complement of the active normals, by the full step (p becomes active) or by
-the partial step that drives an active multiplier to zero (that constraint is dropped). The
-active normals are kept as a QR factorisation N = QR (Gram–Schmidt; at most n columns), so
-z = n_p − Q Qᵀ n_p and the dual direction r = R⁻¹ Qᵀ n_p cost O(n²) each.
+onto {y : Ā y ≥ b, W^{1/2} lower ≤ y ≤ W^{1/2} upper}, Ā = A W^{-1/2}. The minimiser is unique
+(strict convexity). The solver tries, in order, these exact steps; each returns as soon as
+it has the minimiser, so every path returns the same point up to the feasibility tolerance:
 
-With at most one general row (the CLF row alone, a common case of the filter) the problem is
-solved in closed form instead: the box-constrained minimiser for a row multiplier λ is
-y(λ) = clip(y₀ + λ n), and λ is found by walking the breakpoints of the monotone piecewise-
-linear function nᵀy(λ) (``_one_row``).
+1. The unconstrained minimum: if y₀ satisfies every row and bound, it is the answer.
+2. A guessed face (``warm_start``, e.g. the previous step's active rows; tried only when it
+   holds at least two rows, since step 3 is as cheap for one): the minimiser with those
+   constraints as equalities, from one small linear solve (``_face``); if its multipliers
+   are ≥ 0 and it satisfies every constraint it is the KKT point, hence the minimiser.
+3. The one-row relaxation: the projection onto the box and the single most violated row p
+   (largest violation relative to ‖n_p‖) alone, in closed form (``_one_row``): for a row
+   multiplier λ ≥ 0 the box-constrained minimiser is y(λ) = clip(y₀ + λ n_p), and λ is found
+   by walking the breakpoints of the monotone piecewise-linear function n_pᵀy(λ). The
+   minimiser of a relaxation that satisfies the dropped rows is the minimiser of (QP), and
+   an empty relaxation means (QP) is infeasible. With at most one general row this step is
+   the whole solve. (In the filter's scenario-B runs it is the answer for most of the solves
+   that correct the nominal: the CLF row plus saturated speed bounds.)
+4. The relaxation's face plus the most violated row q at its minimiser, checked as in step
+   2 (the common two-row case: an obstacle row and the CLF row).
+5. The dual method of Goldfarb & Idnani (Math. Prog. 27, 1983), started from the
+   relaxation's minimiser, active constraints and multipliers (a valid dual start: that
+   point minimises the objective subject to its active constraints, with multipliers ≥ 0):
+   add the most violated constraint q and step along z, the projection of n_q onto the
+   orthogonal complement of the active normals, by the full step (q becomes active) or by
+   the partial step that drives an active multiplier to zero (that constraint is dropped).
+   Active bounds are eliminated (they fix their coordinates) rather than factorised, so
+   only the one or two active rows enter a linear solve (``_dual_active_set``).
+   ``relax_first=False`` skips steps 3–4 and starts the dual method from y₀ with nothing
+   active (the textbook start; kept as the reference that tests and the benchmark compare
+   against).
 
-The unconstrained minimum is checked first, so a filter whose nominal input is already safe
-pays one pass over the rows. Infeasibility is detected (a violated constraint whose normal
-lies in the span of the active normals with no droppable multiplier) and reported, never
-raised.
+Infeasibility is detected (an empty relaxation, or a violated constraint whose normal lies
+in the span of the active normals with no droppable multiplier) and reported, never raised.
 
 Constraint indices (``QPResult.active``): rows of ``a`` are 0…m−1, the lower bound of x_i is
 m + i and the upper bound of x_i is m + n + i.
@@ -55,8 +70,12 @@ class QPResult(NamedTuple):
         x: (n,) the minimiser (the last iterate when infeasible).
         feasible: False when the constraints were found infeasible.
         active: indices of the constraints active at the solution (module docstring).
-        multipliers: (len(active),) their Lagrange multipliers (≥ 0).
-        iterations: number of add/drop steps taken (breakpoints visited for ≤ 1 row).
+        multipliers: (len(active),) their Lagrange multipliers (≥ 0) in the problem in x:
+            W (x − x₀) = Σ_active multiplier · normal, with normal a_j for a row, +e_i for a
+            lower bound and −e_i for an upper bound.
+        iterations: work done: faces checked, breakpoints visited by the one-row
+            relaxation, and add/drop steps of the dual method (0 when the unconstrained
+            minimum was feasible).
 
     """
 
@@ -69,7 +88,8 @@ class QPResult(NamedTuple):
 
 def solve_projection_qp(x0: np.ndarray, weights: np.ndarray, a: np.ndarray, b: np.ndarray,
                         lower: np.ndarray | None = None, upper: np.ndarray | None = None,
-                        tol: float = 1e-9, max_iter: int = 100) -> QPResult:
+                        tol: float = 1e-9, max_iter: int = 100, relax_first: bool = True,
+                        warm_start: tuple[int, ...] = ()) -> QPResult:
     """Solve (QP) ``min ½(x − x0)ᵀ diag(weights)(x − x0)`` s.t. ``a x ≥ b``, bounds, exactly.
 
     Args:
@@ -80,123 +100,337 @@ def solve_projection_qp(x0: np.ndarray, weights: np.ndarray, a: np.ndarray, b: n
         lower: (n,) lower bounds on x (−inf entries allowed), or None for none.
         upper: (n,) upper bounds on x (+inf entries allowed), or None for none.
         tol: Feasibility tolerance on the scaled slack ``(n_jᵀ y − b_j) / ‖n_j‖``.
-        max_iter: Bound on add/drop steps (reported as infeasible if reached).
+        max_iter: Bound on the dual method's add/drop steps (reported as infeasible if
+            reached).
+        relax_first: Try the one-row relaxation and its face before the dual method
+            (module docstring, steps 3–4); False starts the dual method from the
+            unconstrained minimum (a single row is still solved in closed form). Both
+            return the same minimiser.
+        warm_start: Indices of constraints guessed active (module docstring, step 2),
+            e.g. the active rows of the previous, similar problem. A wrong guess costs
+            one face check; the result does not depend on it.
 
     Returns:
         A :class:`QPResult`.
 
+    Raises:
+        ValueError: A ``warm_start`` index names no constraint.
+
     """
     x = x0.tolist()
     n = len(x)
+    if warm_start:
+        _check_indices(warm_start, len(b), n)
     rows_x = a.tolist()
     rhs = b.tolist()
     lo = [-_INF] * n if lower is None else lower.tolist()
     hi = [_INF] * n if upper is None else upper.tolist()
-    slack = [sum(map(mul, r, x)) - bj for r, bj in zip(rows_x, rhs)]  # = Ā y − b for any W
-    # fast path: the nominal already satisfies everything
-    if (min(map(sub, x, lo)) >= 0.0 and min(map(sub, hi, x)) >= 0.0
-            and (not slack or min(slack) >= 0.0)):
-        return QPResult(np.array(x, float), True, (), _NO_MULTIPLIERS, 0)
+    slack = _slacks(rows_x, rhs, x)  # = Ā y − b for any W
+    rows_hold = not slack or min(slack) >= 0.0
+    if rows_hold and min(map(sub, x, lo)) >= 0.0 and min(map(sub, hi, x)) >= 0.0:
+        return QPResult(x0.astype(float), True, (), _NO_MULTIPLIERS, 0)
 
     w = weights.tolist()
-    if w == [1.0] * n:  # W = I: y = x, nothing to scale
-        scale, rows, y = None, rows_x, x
+    if w.count(1.0) == n:  # W = I: y = x, nothing to scale
+        sqrt_w, rows, y = None, rows_x, x
     else:
         sqrt_w = [math.sqrt(wi) for wi in w]
-        scale = [1.0 / s for s in sqrt_w]
-        rows = [[rj * sj for rj, sj in zip(r, scale)] for r in rows_x]  # Ā = A W^{-1/2}
+        rows = [[rj / sj for rj, sj in zip(r, sqrt_w)] for r in rows_x]  # Ā = A W^{-1/2}
         y = [xi * si for xi, si in zip(x, sqrt_w)]
         lo = [li * si for li, si in zip(lo, sqrt_w)]
         hi = [ui * si for ui, si in zip(hi, sqrt_w)]
     m = len(rows)
-    if m <= 1:  # at most one general row: closed form
-        y, feasible, active, u, visited = _one_row(y, rows[0] if m else [], rhs[0] if m else 0.0,
-                                                    lo, hi, m, 0, tol)
-        return _result(y, scale, feasible, active, u, visited)
+    y0 = y
+    if m == 0:
+        y, feasible, active, u, steps = _one_row(y0, [], 0.0, lo, hi, 0, -1, tol)
+        return _result(y, active, u, sqrt_w, feasible, steps, m, n)
+    steps = 0
+    if warm_start and sum(j < m for j in warm_start) >= 2:
+        steps += 1
+        hit = _face(y0, rows, rhs, lo, hi, list(warm_start), tol)
+        if hit is not None:
+            return _result(*hit, sqrt_w, True, steps, m, n)
+    if m == 1 or relax_first:
+        p, worst = -1, 0.0  # the most violated row by scaled slack, else the least slack
+        if m == 1:
+            p = 0
+        else:
+            for j, s in enumerate(slack):
+                if s < 0.0:
+                    s /= math.hypot(*rows[j]) + _EPS
+                    if s < worst:
+                        p, worst = j, s
+            if p < 0:
+                p = slack.index(min(slack))
+        y, feasible, active, u, visited = _one_row(y0, rows[p], rhs[p], lo, hi, m, p, tol)
+        steps += visited
+        if not feasible or m == 1:
+            return _result(y, active, u, sqrt_w, feasible, steps, m, n)
+        slack = _slacks(rows, rhs, y)
+        q, worst = -1, -tol  # the most violated row at the relaxation's minimiser
+        for j, s in enumerate(slack):
+            if s < 0.0:
+                s /= math.hypot(*rows[j]) + _EPS
+                if s < worst:
+                    q, worst = j, s
+        if q < 0:
+            return _result(y, active, u, sqrt_w, feasible, steps, m, n)
+        steps += 1
+        hit = _face(y0, rows, rhs, lo, hi, [*active, q], tol)
+        if hit is not None:
+            return _result(*hit, sqrt_w, True, steps, m, n)
+    else:
+        y, active, u = y0, [], []  # the textbook start: y₀, nothing active
+    y, feasible, active, u, iterations = _dual_active_set(
+        y, rows, rhs, slack, lo, hi, active, u, tol, max_iter)
+    return _result(y, active, u, sqrt_w, feasible, steps + iterations, m, n)
+
+
+def _check_indices(indices: tuple[int, ...], m: int, n: int) -> None:
+    """Raise ValueError unless every index names a constraint (module docstring)."""
+    for j in indices:
+        if not 0 <= j < m + 2 * n:
+            raise ValueError(f"warm_start: constraint index {j} out of range: {m} rows and "
+                             f"{n} variables give indices 0…{m + 2 * n - 1}")
+
+
+def _face(y0: list[float], rows: list[list[float]], rhs: list[float], lo: list[float],
+          hi: list[float], face: list[int], tol: float
+          ) -> tuple[list[float], list[int], list[float]] | None:
+    """The minimiser of (QP) if it lies on the guessed ``face``, else None.
+
+    Minimises ½‖y − y₀‖² with the constraints of ``face`` as equalities: a bound fixes its
+    coordinate; with F the free coordinates and N the face's rows with their fixed
+    coordinates zeroed, the row multipliers solve (N Nᵀ) λ = β − Ā ŷ (ŷ: y₀ with the fixed
+    coordinates set), and y_F = y₀_F + (Āᵀλ)_F. A bound's multiplier is what stationarity
+    y − y₀ = Āᵀλ ± μ_i e_i leaves at its coordinate. If every multiplier is ≥ 0 and y
+    satisfies every row and bound (within ``tol``), y is the KKT point, hence the unique
+    minimiser: returned as (y, face, multipliers).
+    """
+    n, m = len(y0), len(rows)
+    if len(face) > n:
+        return None  # more constraints than variables: not independent
+    y = list(y0)
+    sign = [0.0] * n  # +1: held at its lower bound, −1: at its upper bound, 0: free
+    face_rows = []
+    for j in face:
+        if j < m:
+            face_rows.append(j)
+            continue
+        i = (j - m) % n
+        if sign[i]:
+            return None  # both bounds of one coordinate, or a bound twice
+        sign[i], y[i] = (1.0, lo[i]) if j < m + n else (-1.0, hi[i])
+        if y[i] in (_INF, -_INF):
+            return None  # an infinite bound is never active
+    lam: list[float] = []
+    g = [0.0] * n  # Āᵀλ
+    if face_rows:
+        active_rows = [rows[j] for j in face_rows]
+        res = [-s for s in _slacks(active_rows, [rhs[j] for j in face_rows], y)]
+        lam = _solve_gram([[0.0 if s else v for v, s in zip(r, sign)] for r in active_rows]
+                          if any(sign) else active_rows, res)
+        if lam is None or min(lam) < 0.0:
+            return None
+        g = [lam[0] * v for v in active_rows[0]]
+        for lj, r in zip(lam[1:], active_rows[1:]):
+            g = [gi + lj * ri for gi, ri in zip(g, r)]
+    mult = dict(zip(face_rows, lam))
+    for i, s in enumerate(sign):
+        if s:
+            mu = s * (y[i] - y0[i] - g[i])
+            if mu < 0.0:
+                return None
+            mult[m + i if s > 0.0 else m + n + i] = mu
+        else:
+            y[i] += g[i]
+            if y[i] - lo[i] < -tol or hi[i] - y[i] < -tol:
+                return None
+    for s, r in zip(_slacks(rows, rhs, y), rows):
+        if s < 0.0 and s < -tol * (math.hypot(*r) + _EPS):
+            return None
+    return y, face, [mult[j] for j in face]
+
+
+def _solve_spd(gram: list[list[float]], rhs: list[float]) -> list[float] | None:
+    """Solve G λ = rhs for a small symmetric positive-(semi)definite G by Cholesky.
+
+    Returns None if G is singular (dependent rows).
+    """
+    k = len(rhs)
+    low = [[0.0] * k for _ in range(k)]
+    for i in range(k):
+        for j in range(i + 1):
+            acc = gram[i][j]
+            for t in range(j):
+                acc -= low[i][t] * low[j][t]
+            if i == j:
+                if acc <= _EPS * (gram[i][i] + _EPS):
+                    return None
+                low[i][i] = math.sqrt(acc)
+            else:
+                low[i][j] = acc / low[j][j]
+    z = list(rhs)
+    for i in range(k):  # L z = rhs, then Lᵀ λ = z
+        for t in range(i):
+            z[i] -= low[i][t] * z[t]
+        z[i] /= low[i][i]
+    for i in range(k - 1, -1, -1):
+        for t in range(i + 1, k):
+            z[i] -= low[t][i] * z[t]
+        z[i] /= low[i][i]
+    return z
+
+
+def _slacks(rows: list[list[float]], rhs: list[float], y: list[float]) -> list[float]:
+    """``[n_jᵀ y − b_j for every row j]``."""
+    if len(y) == 4:  # the filter's size, unrolled: twice as fast as sum(map(mul, …)) here
+        y_0, y_1, y_2, y_3 = y
+        return [r_0 * y_0 + r_1 * y_1 + r_2 * y_2 + r_3 * y_3 - bj
+                for (r_0, r_1, r_2, r_3), bj in zip(rows, rhs)]
+    return [sum(map(mul, r, y)) - bj for r, bj in zip(rows, rhs)]
+
+
+def _dual_active_set(y: list[float], rows: list[list[float]], rhs: list[float],
+                     slack: list[float], lo: list[float], hi: list[float], active: list[int],
+                     u: list[float], tol: float, max_iter: int
+                     ) -> tuple[list[float], bool, list[int], list[float], int]:
+    """Goldfarb–Idnani on the scaled problem from a dual-feasible start (module docstring).
+
+    ``y`` must minimise ½‖y − y₀‖² subject to the constraints ``active`` as equalities, with
+    multipliers ``u`` ≥ 0 and linearly independent normals; ``slack`` is the rows' slack
+    at ``y``. Active bounds are eliminated rather than factorised: they fix their
+    coordinates, and with F the free coordinates and N_F the active rows restricted to F,
+    adding a constraint with normal n steps along z = n_F − N_Fᵀr (z_i = 0 off F), where
+    (N_F N_Fᵀ) r = N_F n_F gives the active rows' dual direction; an active bound's is
+    s_i (n_i − Σ_j r_j n_{j,i}) (s_i = +1 lower, −1 upper), from n = z + Σ r_j n_j + Σ r_i s_i e_i.
+    Returns (y, feasible, active, multipliers, add/drop steps).
+    """
+    n, m = len(y), len(rows)
     norms = [math.hypot(*r) + _EPS for r in rows]
     bounded = [i for i in range(n) if lo[i] > -_INF or hi[i] < _INF]
-    inactive = [True] * (m + 2 * n)
-    active: list[int] = []
-    normals: list[list[float]] = []  # dense normal of each active constraint
-    u: list[float] = []  # their multipliers
-    q_cols: list[list[float]] = []  # orthonormal Q, one list per active constraint
-    r_cols: list[list[float]] = []  # column j of R: [R_0j, …, R_jj]
+    act_rows: list[int] = []  # active rows, their multipliers
+    u_rows: list[float] = []
+    sign = [0.0] * n  # active bounds: +1 lower, −1 upper, 0 free; their multipliers
+    u_bnd = [0.0] * n
+    for j, uj in zip(active, u):
+        if j < m:
+            act_rows.append(j)
+            u_rows.append(uj)
+        else:
+            i = (j - m) % n
+            sign[i], u_bnd[i] = (1.0 if j < m + n else -1.0), uj
     iterations = 0
     while True:
         p, worst = -1, -tol  # most violated inactive constraint and its scaled slack
-        if slack is None:
-            slack = [sum(map(mul, r, y)) - bj for r, bj in zip(rows, rhs)]
-        for j in range(m):
-            if inactive[j]:
-                s = slack[j] / norms[j]
+        for j, s in enumerate(slack):
+            if s < 0.0 and j not in act_rows:
+                s /= norms[j]
                 if s < worst:
                     p, worst = j, s
-        slack = None
         for i in bounded:
-            if inactive[m + i] and y[i] - lo[i] < worst:
-                p, worst = m + i, y[i] - lo[i]
-            if inactive[m + n + i] and hi[i] - y[i] < worst:
-                p, worst = m + n + i, hi[i] - y[i]
+            if not sign[i]:
+                if y[i] - lo[i] < worst:
+                    p, worst = m + i, y[i] - lo[i]
+                if hi[i] - y[i] < worst:
+                    p, worst = m + n + i, hi[i] - y[i]
         if p < 0:
-            return _result(y, scale, True, active, u, iterations)
+            return (y, True, *_gi_active(act_rows, u_rows, sign, u_bnd, m), iterations)
         if p < m:
-            n_p = rows[p]
-            s_p = worst * norms[p]
-            norm2_p = sum(map(mul, n_p, n_p))
-            i_p = -1
+            n_p, s_p, norm2_p, i_p = rows[p], slack[p], norms[p] * norms[p], -1
         else:  # a bound: n_p = ±e_i
-            i_p, sign_p = (p - m) % n, (1.0 if p < m + n else -1.0)
-            n_p = [0.0] * n
-            n_p[i_p] = sign_p
-            s_p = worst
-            norm2_p = 1.0
+            n_p, s_p, norm2_p, i_p = _normal(p, rows, n), worst, 1.0, (p - m) % n
         u_p = 0.0
         while True:
             iterations += 1
             if iterations > max_iter:
-                return _result(y, scale, False, active, u, iterations)
-            if i_p < 0:
-                d = [sum(map(mul, qc, n_p)) for qc in q_cols]
-            else:
-                d = [sign_p * qc[i_p] for qc in q_cols]
-            z = n_p
-            for dj, qc in zip(d, q_cols):
-                z = [zi - dj * qi for zi, qi in zip(z, qc)]
-            k_act = len(d)
-            r = [0.0] * k_act  # R r = d, back substitution
-            for i in range(k_act - 1, -1, -1):
-                acc = d[i]
-                for j in range(i + 1, k_act):
-                    acc -= r_cols[j][i] * r[j]
-                r[i] = acc / r_cols[i][i]
+                return (y, False, *_gi_active(act_rows, u_rows, sign, u_bnd, m), iterations)
+            fixed = any(sign)
+            z = [0.0 if s else v for v, s in zip(n_p, sign)] if fixed else n_p
+            r_rows: list[float] = []
+            if act_rows:
+                free_rows = ([[0.0 if s else v for v, s in zip(rows[j], sign)] for j in act_rows]
+                             if fixed else [rows[j] for j in act_rows])
+                r_rows = _solve_gram(free_rows, [sum(map(mul, fr, z)) for fr in free_rows])
+                if r_rows is None:  # dependent active rows: only by rounding; report, never raise
+                    return (y, False, *_gi_active(act_rows, u_rows, sign, u_bnd, m), iterations)
+                for rj, fr in zip(r_rows, free_rows):
+                    z = [zi - rj * fi for zi, fi in zip(z, fr)]
             zz = sum(map(mul, z, z))
             t1 = -s_p / zz if zz > _EPS * norm2_p else _INF
-            t2, k = _INF, -1
-            for j in range(k_act):
-                rj = r[j]
-                if rj > _EPS and u[j] / rj < t2:
-                    t2, k = u[j] / rj, j
+            t2, k = _INF, -1  # k ≥ 0: active row k; k < −1: the bound of coordinate −k − 2
+            for kk, (uj, rj) in enumerate(zip(u_rows, r_rows)):
+                if rj > _EPS and uj / rj < t2:
+                    t2, k = uj / rj, kk
+            r_bnd = [0.0] * n
+            if fixed:
+                for i, s in enumerate(sign):
+                    if s:
+                        ri = n_p[i]
+                        for rj, j in zip(r_rows, act_rows):
+                            ri -= rj * rows[j][i]
+                        ri *= s
+                        r_bnd[i] = ri
+                        if ri > _EPS and u_bnd[i] / ri < t2:
+                            t2, k = u_bnd[i] / ri, -i - 2
             t = t1 if t1 < t2 else t2
             if t == _INF:
-                return _result(y, scale, False, active, u, iterations)
+                return (y, False, *_gi_active(act_rows, u_rows, sign, u_bnd, m), iterations)
             if t1 < _INF:
                 y = [yi + t * zi for yi, zi in zip(y, z)]
                 s_p += t * zz
-            if k_act:
-                u = [uj - t * rj for uj, rj in zip(u, r)]
+            u_rows = [uj - t * rj for uj, rj in zip(u_rows, r_rows)]
+            if fixed:
+                u_bnd = [ui - t * ri for ui, ri in zip(u_bnd, r_bnd)]
             u_p += t
             if t1 <= t2:  # full step: p joins the active set
-                nz = math.sqrt(zz)
-                q_cols.append([zi / nz for zi in z])
-                r_cols.append([*d, nz])
-                active.append(p)
-                normals.append(n_p)
-                u.append(u_p)
-                inactive[p] = False
+                if i_p < 0:
+                    act_rows.append(p)
+                    u_rows.append(u_p)
+                else:
+                    sign[i_p] = 1.0 if p < m + n else -1.0
+                    u_bnd[i_p] = u_p
+                    y[i_p] = lo[i_p] if p < m + n else hi[i_p]
                 break
-            inactive[active[k]] = True  # partial step: drop constraint k, refactorise
-            del active[k], normals[k], u[k]
-            q_cols, r_cols = _qr(normals)
+            if k >= 0:  # partial step: drop the constraint whose multiplier reached zero
+                del act_rows[k], u_rows[k]
+            else:
+                sign[-k - 2] = u_bnd[-k - 2] = 0.0
+        slack = _slacks(rows, rhs, y)
+
+
+def _gi_active(act_rows: list[int], u_rows: list[float], sign: list[float],
+               u_bnd: list[float], m: int) -> tuple[list[int], list[float]]:
+    """Active constraint indices (rows, then bounds) and their multipliers."""
+    n = len(sign)
+    bounds = [i for i in range(n) if sign[i]]
+    return (act_rows + [m + i if sign[i] > 0.0 else m + n + i for i in bounds],
+            u_rows + [u_bnd[i] for i in bounds])
+
+
+def _solve_gram(rows: list[list[float]], rhs: list[float]) -> list[float] | None:
+    """Solve (N Nᵀ) r = rhs for a few rows N (closed form up to two); None if dependent."""
+    if len(rows) == 1:
+        g11 = sum(map(mul, rows[0], rows[0]))
+        return [rhs[0] / g11] if g11 > _EPS else None
+    if len(rows) == 2:
+        f1, f2 = rows
+        g11, g12, g22 = sum(map(mul, f1, f1)), sum(map(mul, f1, f2)), sum(map(mul, f2, f2))
+        det = g11 * g22 - g12 * g12
+        if det <= _EPS * g11 * g22:
+            return None
+        return [(g22 * rhs[0] - g12 * rhs[1]) / det, (g11 * rhs[1] - g12 * rhs[0]) / det]
+    return _solve_spd([[sum(map(mul, r1, r2)) for r2 in rows] for r1 in rows], rhs)
+
+
+def _normal(j: int, rows: list[list[float]], n: int) -> list[float]:
+    """Dense normal of constraint ``j`` (a row, or ±e_i for a lower/upper bound)."""
+    m = len(rows)
+    if j < m:
+        return rows[j]
+    e = [0.0] * n
+    e[(j - m) % n] = 1.0 if j < m + n else -1.0
+    return e
 
 
 def _one_row(y0: list[float], nrm: list[float], beta: float, lo: list[float],
@@ -209,80 +443,76 @@ def _one_row(y0: list[float], nrm: list[float], beta: float, lo: list[float],
     where a coordinate enters or leaves its box. λ* is the smallest λ with g(λ) = β (0 if
     g(0) ≥ β), found by walking the ≤ 2n sorted breakpoints with the slope g' = Σ n_i² over
     the free coordinates; if g stays below β (slope 0 beyond the last one) the set is empty.
-    Returns (y, feasible, active, multipliers, breakpoints visited); the row is reported as
-    constraint ``row``, the bounds as m + i / m + n + i.
+    An empty ``nrm`` means no row (the projection onto the box). Returns (y, feasible,
+    active, multipliers, breakpoints visited); the row is reported as constraint ``row``,
+    the bounds as m + i / m + n + i.
     """
     n = len(y0)
-    if not nrm:
-        nrm, beta = [0.0] * n, -_INF
-
-    def clipped(lam: float) -> list[float]:
-        return [min(max(yi + lam * ni, li), ui) for yi, ni, li, ui in zip(y0, nrm, lo, hi)]
-
-    y = clipped(0.0)
-    g = sum(map(mul, nrm, y))
     lam, visited, feasible = 0.0, 0, True
-    scale = math.sqrt(sum(map(mul, nrm, nrm))) + _EPS
-    if g < beta - tol * scale:
-        slope, events = 0.0, []  # g'(λ) = Σ n_i² over coordinates free at λ; its jumps
+    if nrm:
+        # g(0) = nᵀ clip(y₀); g'(λ) = Σ n_i² over the coordinates free at λ, their number, and
+        # the breakpoints where a coordinate enters (+) or leaves (−) the free set
+        g, slope, n_free, events = 0.0, 0.0, 0, []
         for yi, ni, li, ui in zip(y0, nrm, lo, hi):
-            if ni == 0.0:
-                continue
-            enter, leave = ((li - yi) / ni, (ui - yi) / ni) if ni > 0 else (
-                (ui - yi) / ni, (li - yi) / ni)  # ±inf for an infinite bound
-            if leave <= 0.0:
-                continue  # at its bound for every λ ≥ 0
-            n2 = ni * ni
-            if enter > 0.0:
-                events.append((enter, n2))
+            if ni > 0.0:
+                near, far = li, ui
+            elif ni < 0.0:
+                near, far = ui, li
             else:
-                slope += n2
+                continue
+            leave = (far - yi) / ni  # ±inf for an infinite bound
+            if leave <= 0.0:  # at its far bound for every λ ≥ 0
+                g += ni * far
+                continue
+            enter = (near - yi) / ni
+            if enter > 0.0:
+                g += ni * near
+                events.append((enter, ni * ni, 1))
+            else:
+                g += ni * yi
+                slope += ni * ni
+                n_free += 1
             if leave < _INF:
-                events.append((leave, -n2))
-        events.sort()
-        lam_prev = 0.0
-        for lam_k, jump in events:
-            visited += 1
-            g_k = g + slope * (lam_k - lam_prev)
-            if g_k >= beta:
-                break
-            g, lam_prev, slope = g_k, lam_k, slope + jump
-        feasible = slope > 0.0
-        lam = lam_prev + (beta - g) / slope if feasible else lam_prev
-        y = clipped(lam)
-    active, mult = ([row], [lam]) if lam > 0.0 else ([], [])
-    for i, (yi, y0i, ni) in enumerate(zip(y, y0, nrm)):
-        free = y0i + lam * ni
-        if yi > free:  # held at the lower bound: multiplier lo − (y₀ + λn)
+                events.append((leave, -ni * ni, -1))
+        if g < beta - tol * (math.hypot(*nrm) + _EPS):
+            events.sort()
+            lam_prev = 0.0
+            for lam_k, jump, count in events:
+                visited += 1
+                g_k = g + slope * (lam_k - lam_prev)
+                if g_k >= beta:
+                    break
+                g, lam_prev, n_free = g_k, lam_k, n_free + count
+                slope = slope + jump if n_free else 0.0  # no rounding residue once none is free
+            feasible = n_free > 0
+            lam = lam_prev + (beta - g) / slope if feasible else lam_prev
+    else:
+        nrm = [0.0] * n
+    y, active, mult = [], ([row] if lam > 0.0 else []), ([lam] if lam > 0.0 else [])
+    for i, (yi, ni, li, ui) in enumerate(zip(y0, nrm, lo, hi)):
+        free = yi + lam * ni
+        if free < li:  # held at the lower bound: multiplier lo − (y₀ + λn)
+            y.append(li)
             active.append(m + i)
-            mult.append(yi - free)
-        elif yi < free:
+            mult.append(li - free)
+        elif free > ui:
+            y.append(ui)
             active.append(m + n + i)
-            mult.append(free - yi)
+            mult.append(free - ui)
+        else:
+            y.append(free)
     return y, feasible, active, mult, visited
 
 
-def _qr(columns: list[list[float]]) -> tuple[list[list[float]], list[list[float]]]:
-    """Modified Gram–Schmidt QR of a few linearly independent vectors (lists)."""
-    q_cols: list[list[float]] = []
-    r_cols: list[list[float]] = []
-    for col in columns:
-        v = col
-        rc = []
-        for qc in q_cols:
-            c = sum(map(mul, qc, v))
-            rc.append(c)
-            v = [vi - c * qi for vi, qi in zip(v, qc)]
-        nv = math.sqrt(sum(map(mul, v, v)))
-        rc.append(nv)
-        q_cols.append([vi / nv for vi in v])
-        r_cols.append(rc)
-    return q_cols, r_cols
+def _result(y: list[float], active: list[int], u: list[float], sqrt_w: list[float] | None,
+            feasible: bool, iterations: int, m: int, n: int) -> QPResult:
+    """Map the scaled solution back: x = W^{-1/2} y, multipliers of the problem in x.
 
-
-def _result(y: list[float], scale: list[float] | None, feasible: bool, active: list[int],
-            u: list[float], iterations: int) -> QPResult:
-    # x = W^{-1/2} y; the multipliers of the scaled problem equal those of the problem in x
-    # (Āᵀλ = W^{-1/2}Aᵀλ, and y − y₀ = W^{1/2}(x − x₀)).
-    x = np.array(y if scale is None else [yi * si for yi, si in zip(y, scale)])
-    return QPResult(x, feasible, tuple(active), np.array(u), iterations)
+    A row's multiplier is the same in both problems (Āy = Ax); the bound y_i ≥ √w_i lo_i is
+    √w_i times the bound x_i ≥ lo_i, so its multiplier in x is √w_i times the scaled one.
+    """
+    if sqrt_w is None:
+        return QPResult(np.array(y), feasible, tuple(active), np.array(u), iterations)
+    x = [yi / si for yi, si in zip(y, sqrt_w)]
+    u = [uj if j < m else uj * sqrt_w[(j - m) % n] for j, uj in zip(active, u)]
+    return QPResult(np.array(x), feasible, tuple(active), np.array(u), iterations)
