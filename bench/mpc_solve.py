@@ -1,14 +1,22 @@
 """Benchmark: per-OCP solve time of the EMPC follower problem (N = 20) and MPC/EMPC wall time.
 
-Prints the median and p95 solve time, failures per 1000 solves (over every solve of one
-scenario-A episode of MPC, which re-solves every sample), the NLP iterations per solve, and
-the MPC/EMPC whole-run wall-time ratio, all measured in this one process.  Solve times are
-given as wall-clock and as process CPU time (``time.process_time``): on a shared, oversubscribed
-machine the wall-clock figure mostly measures the scheduler, the CPU figure what the solve
-costs.  The OCP is built (and, with ``--jit``, compiled) once before the timed episodes.
+Prints, all measured in this one process:
+
+- the median and p95 solve time, failures per 1000 solves and the NLP iterations per solve,
+  over every solve of the scenario-A MPC episodes (MPC re-solves every sample);
+- per scenario (A = ``empc_obstacle_free``, B = ``empc_obstacles``), the whole-run time of
+  MPC and EMPC (median over ``--repeats`` interleaved repeats) and their ratio, split into
+  the environment's share and the policy's: each episode's actions are replayed open loop
+  through a fresh env with the same seed (the same trajectory, messages and metrics work,
+  no controller), so ``policy = run − replay``.
+
+Times are wall clock and process CPU time (``time.process_time``): on a shared,
+oversubscribed machine the wall figure mostly measures the scheduler, the CPU figure what the
+work costs.  The OCP is built (and, with ``--jit``, compiled) once before the timed episodes.
 Solver choice and options: docs/baselines/empc.md, "Solver".
 
-Usage: ``python bench/mpc_solve.py [--steps 250] [--solver fatrop|ipopt] [--jit]``.
+Usage: ``python bench/mpc_solve.py [--repeats 3] [--scenarios A,B] [--solver fatrop|ipopt]
+[--jit]``.
 """
 
 from __future__ import annotations
@@ -22,7 +30,34 @@ import numpy as np
 import auv_marl
 import auv_marl.baselines.empc  # noqa: F401
 from auv_marl.baselines import make_policy
-from auv_marl.cli import run_episode
+
+SCENARIOS = {"A": "empc_obstacle_free", "B": "empc_obstacles"}
+
+
+def _timed_episode(scenario: str, policy: object) -> tuple[float, float, list, dict]:
+    """One seeded episode: (wall s, CPU s, the actions of every step, policy stats)."""
+    env = auv_marl.make_env(scenario)
+    env.reset(seed=0)
+    policy.reset(env, 0)
+    actions = []
+    wall, cpu = time.perf_counter(), time.process_time()
+    while env.agents:
+        step_actions = policy.act(env.local_views())
+        env.step(step_actions)
+        actions.append(step_actions)
+    return (time.perf_counter() - wall, time.process_time() - cpu, actions, policy.stats())
+
+
+def _replay(scenario: str, actions: list) -> tuple[float, float]:
+    """The environment's share of an episode: its actions replayed, views built as the
+    policies' run builds them (wall s, CPU s)."""
+    env = auv_marl.make_env(scenario)
+    env.reset(seed=0)
+    wall, cpu = time.perf_counter(), time.process_time()
+    for step_actions in actions:
+        env.local_views()
+        env.step(step_actions)
+    return time.perf_counter() - wall, time.process_time() - cpu
 
 
 def _series(stats: dict, key: str) -> np.ndarray:
@@ -30,44 +65,64 @@ def _series(stats: dict, key: str) -> np.ndarray:
 
 
 def main() -> None:
-    """Run MPC then EMPC on scenario A and print the figures."""
+    """Run the timed episodes and print the figures."""
     parser = argparse.ArgumentParser()
-    parser.add_argument("--steps", type=int, default=250)
-    parser.add_argument("--scenario", default="empc_obstacle_free")
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--scenarios", default="A,B")
     parser.add_argument("--solver", default="fatrop", choices=("fatrop", "ipopt"))
     parser.add_argument("--jit", action="store_true", help="compile the NLP functions (gcc)")
     args = parser.parse_args()
     options = {"horizon_steps": 20, "solver": args.solver, "jit": args.jit}
+    labels = args.scenarios.split(",")
     build = time.perf_counter()
-    make_policy("mpc", auv_marl.make_env(args.scenario), **options)  # builds the shared OCP
+    for label in labels:  # builds the shared OCP (once per obstacle-slot layout)
+        make_policy("mpc", auv_marl.make_env(SCENARIOS[label]), **options)
     build = time.perf_counter() - build
-    walls, stats = {}, {}
-    for name in ("mpc", "empc"):
-        env = auv_marl.make_env(args.scenario)
-        policy = make_policy(name, **options)
-        start = time.perf_counter()
-        metrics = run_episode(env, policy, 0, steps=args.steps)
-        walls[name] = time.perf_counter() - start
-        stats[name] = metrics["policy_stats"]
-    mpc = stats["mpc"]
-    wall = _series(mpc, "solve_times_s") * 1e3
-    cpu = _series(mpc, "solve_cpu_times_s") * 1e3
-    iters = _series(mpc, "solve_iterations")
-    failures = sum(mpc["failures"].values())
-    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    print(f"scenario {args.scenario}, {args.steps} steps, N = 20, {args.solver} "
-          f"(jit {args.jit}), build {build:.1f} s, load average {load:.1f} on "
+    load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
+    print(f"N = 20, {args.solver} (jit {args.jit}), build {build:.1f} s, {args.repeats} "
+          f"repeats, load average {load[0]:.1f} {load[1]:.1f} {load[2]:.1f} on "
           f"{os.cpu_count()} CPUs")
-    print(f"OCP solves           {wall.size}")
-    print(f"median solve [ms]    wall {np.median(wall):.2f}   cpu {np.median(cpu):.2f}")
-    print(f"p95 solve [ms]       wall {np.percentile(wall, 95):.2f}   "
-          f"cpu {np.percentile(cpu, 95):.2f}")
-    print(f"iterations           median {np.median(iters):.0f}, p95 {np.percentile(iters, 95):.0f}")
-    print(f"failures per 1000    {1000.0 * failures / max(wall.size, 1):.1f}")
-    e_solves = sum(stats["empc"]["ocp_solves"].values())
-    print(f"EMPC OCP solves      {e_solves} (MPC/EMPC {wall.size / max(e_solves, 1):.1f}x)")
-    print(f"wall MPC / EMPC      {walls['mpc']:.2f} s / {walls['empc']:.2f} s = "
-          f"{walls['mpc'] / walls['empc']:.2f}x")
+    runs: dict = {label: {"mpc": [], "empc": []} for label in labels}
+    for _ in range(args.repeats):
+        for label in labels:
+            for name in ("mpc", "empc"):
+                wall, cpu, actions, stats = _timed_episode(SCENARIOS[label],
+                                                           make_policy(name, **options))
+                env_wall, env_cpu = _replay(SCENARIOS[label], actions)
+                runs[label][name].append({"wall": wall, "cpu": cpu, "env_wall": env_wall,
+                                          "env_cpu": env_cpu, "stats": stats})
+    if "A" in runs:
+        mpc = runs["A"]["mpc"]
+        wall = np.concatenate([_series(r["stats"], "solve_times_s") for r in mpc]) * 1e3
+        cpu = np.concatenate([_series(r["stats"], "solve_cpu_times_s") for r in mpc]) * 1e3
+        iters = np.concatenate([_series(r["stats"], "solve_iterations") for r in mpc])
+        failures = sum(sum(r["stats"]["failures"].values()) for r in mpc)
+        print(f"OCP solves (scenario A, MPC, all repeats)  {wall.size}")
+        print(f"median solve [ms]    wall {np.median(wall):.2f}   cpu {np.median(cpu):.2f}")
+        print(f"p95 solve [ms]       wall {np.percentile(wall, 95):.2f}   "
+              f"cpu {np.percentile(cpu, 95):.2f}")
+        print(f"iterations           median {np.median(iters):.0f}, "
+              f"p95 {np.percentile(iters, 95):.0f}")
+        print(f"failures per 1000    {1000.0 * failures / max(wall.size, 1):.1f}")
+    for label, per in runs.items():
+        solves = {n: sum(per[n][0]["stats"]["ocp_solves"].values()) for n in per}
+        med = {n: {k: float(np.median([r[k] for r in per[n]]))
+                   for k in ("wall", "cpu", "env_wall", "env_cpu")} for n in per}
+        ratios = [m["wall"] / e["wall"] for m, e in zip(per["mpc"], per["empc"])]
+        print(f"scenario {label} ({SCENARIOS[label]}): OCP solves MPC {solves['mpc']}, "
+              f"EMPC {solves['empc']} ({solves['mpc'] / max(solves['empc'], 1):.1f}x)")
+        for kind, key in (("wall", "solve_times_s"), ("cpu", "solve_cpu_times_s")):
+            m, e = med["mpc"], med["empc"]
+            solve = {n: float(np.median([_series(r["stats"], key).sum() for r in per[n]]))
+                     for n in per}
+            print(f"  {kind:4s} MPC {m[kind]:.2f} s (env {m['env_' + kind]:.2f}, policy "
+                  f"{m[kind] - m['env_' + kind]:.2f} of which solves {solve['mpc']:.2f}) / "
+                  f"EMPC {e[kind]:.2f} s (env {e['env_' + kind]:.2f}, policy "
+                  f"{e[kind] - e['env_' + kind]:.2f} of which solves {solve['empc']:.2f}) = "
+                  f"{m[kind] / e[kind]:.2f}x whole run, "
+                  f"{(m[kind] - m['env_' + kind]) / (e[kind] - e['env_' + kind]):.1f}x policy")
+        print(f"  wall ratio per repeat {', '.join(f'{r:.2f}' for r in ratios)}x "
+              f"(median {np.median(ratios):.2f}x)")
 
 
 if __name__ == "__main__":

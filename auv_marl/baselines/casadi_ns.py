@@ -107,3 +107,45 @@ def rk4_step(rhs: Callable[[Any, Any, Any], Any], x: Any, u: Any, w: Any, h: flo
     k3 = rhs(x + 0.5 * h * k2, u, w)
     k4 = rhs(x + h * k3, u, w)
     return x + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
+
+
+class BufferedFunction:
+    """A CasADi ``Function`` evaluated in place on preallocated numpy arrays.
+
+    ``Function.call`` from Python converts every argument to a ``DM`` and every result back
+    (tens of µs per argument, measured in docs/baselines/empc.md); a ``FunctionBuffer`` reads
+    and writes numpy memory directly.  ``inputs[i]`` / ``outputs[i]`` are flat float64 arrays
+    of each argument's / result's ``numel``, owned by this object: write the inputs in place
+    (``f.inputs[0][:] = x``), call :meth:`evaluate`, read the outputs (copy what you keep:
+    the next evaluation overwrites them).
+
+    Args:
+        function: The CasADi function (dense arguments and results).
+
+    """
+
+    def __init__(self, function: ca.Function) -> None:
+        sparse = [f"input {i}" for i in range(function.n_in())
+                  if not function.sparsity_in(i).is_dense()]
+        sparse += [f"output {i}" for i in range(function.n_out())
+                   if not function.sparsity_out(i).is_dense()]
+        if sparse:
+            raise ValueError(f"BufferedFunction {function.name()!r}: {', '.join(sparse)} "
+                             "not dense (the buffers are flat dense arrays)")
+        self.function = function
+        self.inputs = [np.zeros(function.numel_in(i)) for i in range(function.n_in())]
+        self.outputs = [np.zeros(function.numel_out(i)) for i in range(function.n_out())]
+        self._buffer, self._evaluate = function.buffer()
+        for i, array in enumerate(self.inputs):
+            self._buffer.set_arg(i, memoryview(array))
+        for i, array in enumerate(self.outputs):
+            self._buffer.set_res(i, memoryview(array))
+
+    def evaluate(self) -> list[np.ndarray]:
+        """Evaluate on the current inputs; returns the output arrays (overwritten next time)."""
+        self._evaluate()
+        return self.outputs
+
+    def stats(self) -> dict:
+        """The function's statistics for the last evaluation (``Function.stats``)."""
+        return self._buffer.stats()

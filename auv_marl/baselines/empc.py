@@ -28,11 +28,18 @@ trigger of one step and no dual mode (the OCP every sample).
 Assumed trajectory for the compatibility constraint (eq. 9): the previous plan shifted to the
 current step, extended past its end by the terminal controller −K_i on the nominal model.
 Terminal controller: v = v_d + k_t (p_d − p) (world frame, rotated to the body frame),
-r = k_ψ wrap(ψ_d − ψ), clipped to the bounds.  A failed solve (not converged or non-finite)
-is retried once without the compatibility constraint, by IPOPT on the same NLP (fatrop's
-backup); if that fails too, the follower falls back to the shifted previous solution if one
-remains, else to the terminal controller; it is counted in ``stats()["failures"]`` and never
-raises.
+r = k_ψ wrap(ψ_d − ψ), clipped to the bounds; its nominal rollouts are one compiled CasADi
+function (``empc_assumed.TerminalRollout``).
+
+Solve and fallbacks: when the own assumed trajectory passes so close to a neighbour's that
+the compatibility ball cannot clear the collision margin at some stage
+(``empc_assumed.compatibility_conflicts``), the OCP is solved without the compatibility
+constraint from the start (counted in ``stats()["compat_conflicts"]``).  A failed solve (not
+converged or non-finite) is retried without the compatibility constraint, then from the
+terminal controller's rollout instead of the shifted plan, then by IPOPT on the same NLP
+(fatrop's backup; each retry counted in ``stats()["retries"]``); if all fail, the follower
+falls back to the shifted previous solution if one remains, else to the terminal controller;
+it is counted in ``stats()["failures"]`` and never raises.
 """
 
 from __future__ import annotations
@@ -45,21 +52,26 @@ from typing import Any
 import numpy as np
 
 from auv_marl.baselines.empc_assumed import (
-    align_plan,
+    TerminalRollout,
     bound_compatibility,
-    rollout_terminal,
+    compatibility_conflicts,
     terminal_control,
+)
+from auv_marl.baselines.empc_instance import (
+    OFF_RADIUS,
+    neighbor_blocks,
+    neighbor_trajectories,
+    reference,
+    warm_start,
 )
 from auv_marl.baselines.empc_ocp import FollowerOCP, OCPLayout, OCPWeights
 from auv_marl.baselines.messaging import PolicyChannel
-from auv_marl.baselines.obstacle_constraints import obstacle_params, slots_for
+from auv_marl.baselines.obstacle_constraints import ObstacleParams, RangeMonitor, slots_for
 from auv_marl.baselines.policy import action_size, register_policy
 from auv_marl.baselines.triggers import DeviationTrigger, PeriodicTrigger
 
 _OCP_CACHE: dict[tuple, FollowerOCP] = {}
-OFF_RADIUS = 1e3
-"""A switched-off constraint's parameter [m]: compatibility radius, or the distance of an
-unused neighbour slot; far from binding, so the row is inactive but not degenerate."""
+_ROLLOUT_CACHE: dict[tuple, TerminalRollout] = {}
 
 
 def check_kinematic_scenario(env: Any, who: str) -> None:
@@ -98,8 +110,8 @@ class EMPCPolicy:
         max_iter: NLP solver iteration cap.
         solver: ``"fatrop"`` (default) or ``"ipopt"`` (docs/baselines/empc.md, "Solver").
         jit: compile the NLP's functions with the system C compiler (CasADi ``jit``, needs
-            ``gcc`` on ``PATH``) when the OCP is built: ~12 % cheaper solves for a build of
-            10–60 s (docs/baselines/empc.md, "Solver"; default off).
+            ``gcc`` on ``PATH``) when the OCP is built: ~25 % cheaper solves for a build of
+            7–25 s (docs/baselines/empc.md, "Solver"; default off).
         weights: OCP weights (``OCPWeights`` fields as a dict).
 
     """
@@ -144,6 +156,7 @@ class EMPCPolicy:
         self.limits = np.asarray(group.input_limit, dtype=float)
         self.model, self.params = group.model, group.params_nominal
         self.slots = slots_for(spec.obstacles)
+        self.obstacle_params = ObstacleParams(spec.obstacles, self.slots)
         layout = OCPLayout(n=self.n, dt=self.dt, n_neighbors=spec.n_followers, slots=self.slots)
         key = (layout, tuple(self.limits), self.safe, self.weights, self.max_iter,
                group.model.name, self.solver, self.jit)
@@ -153,9 +166,17 @@ class EMPCPolicy:
                                           max_iter=self.max_iter, jit=self.jit)
         self.layout = layout
         self.ocps = {a: _OCP_CACHE[key] for a in spec.agent_names}
+        rollout_key = (group.model.name, self.n, self.dt, self.k_t, self.k_psi, tuple(self.limits))
+        if rollout_key not in _ROLLOUT_CACHE:
+            _ROLLOUT_CACHE[rollout_key] = TerminalRollout(self.model, self.params, self.n,
+                                                          self.dt, self.k_t, self.k_psi,
+                                                          self.limits)
+        self.rollout = _ROLLOUT_CACHE[rollout_key]
         self.channel = PolicyChannel(env, 3 * (self.n + 1), name="empc_plans")
         self.channel.reset(seed)
         self.horizon_s = self.n * self.dt
+        # b_k = T ε / (k T_p), k = 1 … N: the shrinking tube (eq. 21–22)
+        self.tube = self.horizon_s * self.epsilon / (np.arange(1, self.n + 1) * self.dt)
         drift = self.c0 * self.sigma * math.exp(self.lipschitz * self.horizon_s)
         self.delta = (self.epsilon + drift if self.invariant_radius is None
                       else float(self.invariant_radius))  # Theorem 1
@@ -171,7 +192,8 @@ class EMPCPolicy:
                 "u_prev": np.zeros(4), "seen": {}, "solves": 0, "failures": 0, "retries": 0,
                 "solver_time": 0.0, "solve_times": [], "solve_cpu_times": [],
                 "iterations": [], "trigger_steps": [], "duals": None, "terminal": False,
-                "terminal_events": 0, "near": None,
+                "terminal_events": 0, "near": None, "compat_conflicts": 0,
+                "in_range": RangeMonitor(spec.obstacles, self.h),
             }
 
     # ------------------------------------------------------------------ act
@@ -204,53 +226,13 @@ class EMPCPolicy:
             self.channel.step(step, transmit, payloads, positions)
         return actions
 
-    def _reference(self, view: Any) -> tuple[np.ndarray, float, np.ndarray]:
-        """p_d over the horizon (N+1, 3), ψ_d, u_d (N, 4) from the LocalView."""
-        m = np.arange(self.n + 1)[:, None] * self.dt
-        p_des = view.desired_position + view.desired_velocity * m
-        psi_d = view.leader_heading
-        c, s = math.cos(psi_d), math.sin(psi_d)
-        v = view.desired_velocity
-        body = np.array([c * v[0] + s * v[1], -s * v[0] + c * v[1], v[2], 0.0])
-        return p_des, psi_d, np.tile(np.clip(body, -self.limits, self.limits), (self.n, 1))
-
-    def _neighbors(self, agent: str, view: Any) -> tuple[list, bool]:
-        """Assumed trajectories [(node, (N+1, 3))] of the neighbours; and 'a plan changed'."""
-        st = self._agents[agent]
-        node = view.index + 1
-        out, changed = [], False
-        m = np.arange(self.n + 1)[:, None] * self.dt
-        if view.leader_known and self._spec.leader_kind == "vehicle":
-            out.append((0, view.leader_position + view.leader_velocity * m))
-        held = self.channel.held(node)
-        state_msgs = view.messages[self._spec.channels[0].name]
-        by_sender = {int(j): k for k, j in enumerate(state_msgs.senders)}
-        for k, j in enumerate(held.senders):
-            if j == 0:
-                continue
-            if held.valid[k]:
-                plan = held.payload[k].reshape(self.n + 1, 3)
-                traj = align_plan(plan, int(held.age_steps[k]), self.dt)
-                sent = view.step - int(held.age_steps[k])
-                previous = st["seen"].get(int(j))
-                if previous is None or previous[0] != sent:
-                    if previous is None or np.max(np.linalg.norm(
-                            traj - align_plan(previous[1], view.step - previous[0], self.dt),
-                            axis=1)) > self.neighbor_threshold:
-                        changed = True
-                    st["seen"][int(j)] = (sent, plan)
-                out.append((int(j), traj))
-            elif int(j) in by_sender and state_msgs.valid[by_sender[int(j)]]:
-                msg = state_msgs.payload[by_sender[int(j)]]
-                age = state_msgs.age_steps[by_sender[int(j)]] * self.dt
-                out.append((int(j), msg[:3] + msg[5:8] * (m + age)))
-        return out, changed
-
     def _control(self, agent: str, view: Any) -> tuple[np.ndarray, bool]:
         st = self._agents[agent]
         k = view.step
-        p_des, psi_d, u_des = self._reference(view)
-        neighbors, nb_changed = self._neighbors(agent, view)
+        p_des, psi_d, u_des = reference(view, self.n, self.limits)
+        neighbors, nb_changed, st["seen"] = neighbor_trajectories(
+            view, self.channel.held(view.index + 1), self._spec.channels[0].name,
+            self._spec.leader_kind == "vehicle", st["seen"], self.neighbor_threshold)
         eta = np.concatenate([view.position, [view.heading]])
         idx = k - st["plan_step"]
         deviation = math.inf
@@ -259,8 +241,8 @@ class EMPCPolicy:
             deviation = float(np.linalg.norm(eta - st["plan"][idx]))
             ref_moved = float(np.linalg.norm(p_des[0] - st["ref"][min(idx, self.n)])) > \
                 self.neighbor_threshold
-        near = self._obstacles_in_range(view.position)
-        obstacles_changed = near != st["near"]
+        near = st["in_range"](view.position)  # eq. (7)
+        obstacles_changed = st["near"] is None or not np.array_equal(near, st["near"])
         st["near"] = near
         fired = st["rule"].decide(k, deviation,
                                   external=nb_changed or ref_moved or obstacles_changed)
@@ -282,13 +264,6 @@ class EMPCPolicy:
         return terminal_control(eta, p_des[0], view.desired_velocity, psi_d, self.k_t,
                                 self.k_psi, self.limits), fired
 
-    def _obstacles_in_range(self, position: np.ndarray) -> tuple[bool, ...]:
-        """Which obstacles are within h of ``position`` (eq. 7)."""
-        field = self._spec.obstacles
-        if not field.n_obstacles:
-            return ()
-        return tuple(bool(d <= self.h) for d in field.signed_distance(position[None, :])[0])
-
     def _terminal_plan(self, view: Any, eta: np.ndarray, p_des: np.ndarray, psi_d: float,
                        neighbors: list) -> np.ndarray | None:
         """The terminal controller's nominal trajectory if −K_i may take over, else ``None``.
@@ -300,9 +275,8 @@ class EMPCPolicy:
         """
         if float(np.linalg.norm(view.position - p_des[0])) > self.delta:
             return None
-        rollout = rollout_terminal(None, 0, p_des, view.desired_velocity, psi_d, self.model,
-                                   self.params, self.dt, self.k_t, self.k_psi, self.limits,
-                                   start=eta)
+        rollout, _ = self.rollout.assumed(None, 0, p_des, view.desired_velocity, psi_d,
+                                          start=eta)
         for _, traj in neighbors:
             gap = np.linalg.norm(rollout[:, :3] - traj, axis=1)
             if float(np.min(gap)) < self.safe + self.margin_cap:
@@ -313,73 +287,63 @@ class EMPCPolicy:
                u_des: np.ndarray, neighbors: list) -> None:
         st = self._agents[agent]
         ocp = self.ocps[agent]
-        n = self.n
-        k = view.step
+        k, v_d = view.step, view.desired_velocity
+        shift = k - st["plan_step"]
         own = None
         if st["plan"] is not None:
-            own = rollout_terminal(st["plan"], k - st["plan_step"], p_des, view.desired_velocity,
-                                   psi_d, self.model, self.params, self.dt, self.k_t, self.k_psi,
-                                   self.limits)
-        own_pos = np.tile(view.position, (n + 1, 1)) if own is None else own[:, :3]
-        n_nb = self.layout.n_neighbors
-        p_nb = np.tile(view.position[:, None], (1, (n + 1) * n_nb)) + OFF_RADIUS
-        d_nb, nb_form = np.zeros((3, n_nb)), np.zeros(n_nb)
-        margin = np.full(n_nb, self.safe)
-        offsets = self._spec.formation.offsets(view.t, view.leader_heading)
-        trajs = []
-        for slot, (j, traj) in enumerate(neighbors[:n_nb]):
-            p_nb[:, slot * (n + 1):(slot + 1) * (n + 1)] = traj.T
-            phi = 0.5 * (float(np.min(np.linalg.norm(traj - own_pos, axis=1))) - self.safe)
-            now = float(np.linalg.norm(traj[1] - view.position))
-            # The leader has no plan (its prediction is a constant-velocity guess): full cap.
-            extra = self.margin_cap if j == 0 else float(np.clip(phi, 0.0, self.margin_cap))
-            margin[slot] = min(self.safe + extra, max(self.safe, now - 0.25))
-            if j > 0:
-                d_nb[:, slot] = view.offset - offsets[j - 1]
-                nb_form[slot] = 1.0
-            trajs.append((traj, d_nb[:, slot], phi))
-        compat = bound_compatibility(eta, p_des[0], psi_d, own_pos, trajs, self.weights,
-                                     self.theta, self.horizon_s, self.dt, self.safe,
-                                     self.compat_floor)
-        tube = self.horizon_s * self.epsilon / (np.arange(1, n + 1) * self.dt)
+            own, _ = self.rollout.assumed(st["plan"], shift, p_des, v_d, psi_d)
+        own_pos = np.tile(view.position, (self.n + 1, 1)) if own is None else own[:, :3]
+        nb = neighbor_blocks(neighbors, own_pos, view.position, view.offset,
+                             self._spec.formation.offsets(view.t, view.leader_heading),
+                             self.layout.n_neighbors, self.safe, self.margin_cap)
+        compat = bound_compatibility(eta, p_des[0], psi_d, own_pos, nb.trajectories,
+                                     self.weights, self.theta, self.horizon_s, self.dt,
+                                     self.safe, self.compat_floor)
         values = {
             "x0": eta, "p_des": p_des.T, "psi_des": np.array([psi_d]), "u_des": u_des.T,
-            "u_prev": st["u_prev"], "tube": tube, "p_nb": p_nb, "d_nb": d_nb,
-            "nb_form": nb_form, "nb_margin": margin,
+            "u_prev": st["u_prev"], "tube": self.tube, "p_nb": nb.p_nb, "d_nb": nb.d_nb,
+            "nb_form": nb.nb_form, "nb_margin": nb.nb_margin,
             "p_own": own_pos.T, "compat": np.array([compat]),
-            "obstacles": obstacle_params(self._spec.obstacles, self.slots, view.position, self.h),
+            "obstacles": self.obstacle_params(st["near"]),
         }
         compat_on = own is not None  # no own plan broadcast yet at the first solve
-        if not compat_on:
-            values["compat"] = np.array([OFF_RADIUS])
-        if own is not None:
-            guess_x = own.copy()
-            guess_x[0] = eta
-            if st["plan_u"] is None:
-                guess_u = np.tile(u_des[0], (n, 1))
-            else:
-                guess_u = st["plan_u"][min(k - st["plan_step"], n - 1):]
-                guess_u = np.vstack([guess_u, np.tile(guess_u[-1], (n - len(guess_u), 1))])
+        if compat_on and compatibility_conflicts(
+                own_pos, [t for t, _, _ in nb.trajectories], nb.nb_margin, compat):
+            compat_on = False  # eq. (35) and (39) exclude each other: skip a doomed solve
+            st["compat_conflicts"] += 1
+        if own is None:
+            guess_x, guess_u = self.rollout.assumed(None, 0, p_des, v_d, psi_d, start=eta)
         else:
-            cold: list = []
-            guess_x = rollout_terminal(None, 0, p_des, view.desired_velocity, psi_d, self.model,
-                                       self.params, self.dt, self.k_t, self.k_psi, self.limits,
-                                       start=eta, inputs=cold)
-            guess_u = np.asarray(cold)
+            guess_x, guess_u = warm_start(own, st["plan_u"], shift, eta, u_des)
         start, start_cpu = time.perf_counter(), time.process_time()
-        err = np.linalg.norm(guess_x[1:, :3] - p_des[1:], axis=1)
-        guess = ocp.join(guess_x, guess_u, np.maximum(0.0, err - tube))
-        params = self.layout.pack(values)
-        ok, w, info = ocp.solve(params, guess, duals=st["duals"] if compat_on else None)
-        iterations = info["iterations"]
-        if not ok:
+
+        def guess_vector(xs: np.ndarray, us: np.ndarray) -> np.ndarray:
+            err = np.linalg.norm(xs[1:, :3] - p_des[1:], axis=1)
+            return ocp.join(xs, us, np.maximum(0.0, err - self.tube))  # feasible tube slacks
+
+        def attempts():  # (compatibility radius, guess, backup solver), tried in this order
+            warm = guess_vector(guess_x, guess_u)
+            if compat_on:
+                yield compat, warm, False
             # Failed (e.g. infeasible: the compatibility tube's terminal-controller tail
-            # ignores obstacles and neighbours): retry once without the compatibility
-            # constraint, from the same primal guess, with the backup solver (IPOPT).
-            values["compat"] = np.array([OFF_RADIUS])
-            ok, w, info = ocp.solve(self.layout.pack(values), guess, backup=True)
+            # ignores obstacles and neighbours): without the compatibility constraint,
+            yield OFF_RADIUS, warm, False
+            if own is not None:  # then from the terminal controller's rollout (a warm start
+                # through a neighbour's new plan can stall fatrop's restoration phase),
+                yield OFF_RADIUS, guess_vector(*self.rollout.assumed(
+                    None, 0, p_des, v_d, psi_d, start=eta)), False
+            if ocp.solver_name != "ipopt":  # then with the backup solver (IPOPT).
+                yield OFF_RADIUS, warm, True
+
+        iterations = 0
+        for attempt, (radius, guess, backup) in enumerate(attempts()):
+            values["compat"] = np.array([radius])
+            duals = st["duals"] if attempt == 0 and compat_on else None
+            ok, w, info = ocp.solve(self.layout.pack(values), guess, duals=duals, backup=backup)
             iterations += info["iterations"]
-            st["retries"] += 1
+            st["retries"] += attempt > 0
+            if ok:
+                break
         elapsed = time.perf_counter() - start
         st["solve_cpu_times"].append(time.process_time() - start_cpu)
         st["iterations"].append(iterations)
@@ -388,16 +352,13 @@ class EMPCPolicy:
         st["solver_time"] += elapsed
         st["solve_times"].append(elapsed)
         if ok:
-            xs, us = ocp.split(w)
-            st["plan"], st["plan_u"] = xs, us
+            st["plan"], st["plan_u"] = ocp.split(w)
         else:
             st["failures"] += 1
-            if own is not None and k - st["plan_step"] < n:
+            if own is not None and shift < self.n:
                 st["plan"], st["plan_u"] = own, guess_u
             else:
-                st["plan"] = rollout_terminal(None, 0, p_des, view.desired_velocity, psi_d,
-                                              self.model, self.params, self.dt, self.k_t,
-                                              self.k_psi, self.limits, start=eta)
+                st["plan"], _ = self.rollout.assumed(None, 0, p_des, v_d, psi_d, start=eta)
                 st["plan_u"] = None
         st["plan_step"], st["ref"] = k, p_des
 
@@ -411,6 +372,7 @@ class EMPCPolicy:
             "retries": {a: s["retries"] for a, s in agents.items()},
             "triggers": {a: s["rule"].events for a, s in agents.items()},
             "terminal_events": {a: s["terminal_events"] for a, s in agents.items()},
+            "compat_conflicts": {a: s["compat_conflicts"] for a, s in agents.items()},
             "trigger_steps": {a: list(s["trigger_steps"]) for a, s in agents.items()},
             "solve_times_s": {a: list(s["solve_times"]) for a, s in agents.items()},
             "solve_cpu_times_s": {a: list(s["solve_cpu_times"]) for a, s in agents.items()},

@@ -54,7 +54,7 @@ from typing import Any
 import casadi as ca
 import numpy as np
 
-from auv_marl.baselines.casadi_ns import casadi_model_rhs, rk4_step
+from auv_marl.baselines.casadi_ns import BufferedFunction, casadi_model_rhs, rk4_step
 from auv_marl.baselines.obstacle_constraints import ObstacleSlots, obstacle_values
 
 SOLVERS = ("fatrop", "ipopt")
@@ -104,15 +104,21 @@ class OCPLayout:
         """Length of the parameter vector."""
         return int(sum(np.prod(s) for s in self.blocks().values()))
 
-    def pack(self, values: dict[str, np.ndarray]) -> np.ndarray:
-        """Flatten named blocks into the parameter vector (Fortran order, as CasADi reshapes)."""
-        parts = []
+    def pack(self, values: dict[str, np.ndarray], out: np.ndarray | None = None) -> np.ndarray:
+        """Flatten named blocks into the parameter vector (Fortran order, as CasADi reshapes).
+
+        ``out``: an (n_params,) array to fill in place (returned); a new one if omitted.
+        """
+        out = np.empty(self.n_params) if out is None else out
+        i = 0
         for name, shape in self.blocks().items():
             value = np.asarray(values[name], dtype=float)
             if value.shape != shape:
                 raise ValueError(f"OCP parameter {name!r}: shape {value.shape}, expected {shape}")
-            parts.append(value.reshape(-1, order="F"))
-        return np.concatenate(parts)
+            size = value.size
+            out[i:i + size] = value.T.reshape(-1) if value.ndim == 2 else value
+            i += size
+        return out
 
     def unpack_symbols(self, p: Any) -> dict[str, Any]:
         """Slice the symbolic parameter vector into named (reshaped) blocks."""
@@ -232,11 +238,6 @@ class FollowerOCP:
                  "acceptable_tol": 1e-4, "acceptable_iter": 5, "warm_start_init_point": "yes",
                  "warm_start_bound_push": 1e-6, "warm_start_mult_bound_push": 1e-6,
                  "mu_init": 1e-3}
-        # IPOPT on the same NLP: the solver itself, or fatrop's backup (built on first use).
-        backup_opts = {"expand": True, "print_time": False, "error_on_fail": False,
-                       "ipopt": ipopt}  # never compiled: it is built only when needed
-        self._backup_args = ("empc_follower_backup", "ipopt", nlp, backup_opts)
-        self._backup = None
         if solver == "fatrop":
             tol = 1e-4 if tol is None else tol
             opts.update(structure_detection="manual", N=n, nx=[nx] * (n + 1), nu=self._sizes,
@@ -246,15 +247,30 @@ class FollowerOCP:
             opts["ipopt"] = ipopt
         self.solver = ca.nlpsol("empc_follower", solver, nlp, opts)
         self.n_w = int(self._w.numel())
-        self._bounds = [ca.DM(v) for v in (self.lbx, self.ubx, self.lbg, self.ubg)]
-        self._zero_x, self._zero_g = ca.DM.zeros(self.n_w), ca.DM.zeros(self.lbg.size)
+        self._buffers = {False: self._buffered(self.solver)}
+        if solver != "ipopt":
+            # fatrop's backup: IPOPT on the same NLP, built now so that no episode pays for
+            # it (rarely used, so never compiled, whatever ``jit`` says).
+            backup = ca.nlpsol("empc_follower_backup", "ipopt", nlp,
+                               {"expand": True, "print_time": False, "error_on_fail": False,
+                                "ipopt": ipopt})
+            self._buffers[True] = self._buffered(backup)
+        starts = self._offsets[:-1]
+        # Positions of X (N+1, nx), U (N, nu) and the slacks ξ_1..ξ_N in w.
+        self._x_idx = starts[:, None] + np.arange(nx)
+        self._u_idx = starts[:n, None] + nx + np.arange(nu)
+        self._xi_idx = starts[1:] + nx + np.array(self._sizes[1:]) - 1
+
+    def _buffered(self, solver: ca.Function) -> BufferedFunction:
+        """``solver`` on preallocated arrays, with the fixed bounds written once."""
+        buffered = BufferedFunction(solver)
+        for i, bound in zip((2, 3, 4, 5), (self.lbx, self.ubx, self.lbg, self.ubg)):
+            buffered.inputs[i][:] = bound
+        return buffered
 
     def split(self, w: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Decision vector → (X (N+1, 4), U (N, 4))."""
-        n, nx, nu = self.layout.n, self.layout.nx, self.layout.nu
-        xs = np.stack([w[o:o + nx] for o in self._offsets[:-1]])
-        us = np.stack([w[o + nx:o + nx + nu] for o in self._offsets[:n]])
-        return xs, us
+        return w[self._x_idx], w[self._u_idx]
 
     def join(self, xs: np.ndarray, us: np.ndarray, tube_slack: np.ndarray | None = None
              ) -> np.ndarray:
@@ -263,16 +279,11 @@ class FollowerOCP:
         ``tube_slack`` (N,): ξ_1 … ξ_N of the guess (zero if omitted); pass
         ``max(0, ‖p_k − p^d_k‖ − b_k)`` so that the guess satisfies the soft tube.
         """
-        n = self.layout.n
-        xi = np.zeros(n) if tube_slack is None else np.asarray(tube_slack, dtype=float)
-        parts = []
-        for k in range(n + 1):
-            parts.append(np.asarray(xs[k], dtype=float))
-            if k < n:
-                parts.append(np.asarray(us[k], dtype=float))
-            if k > 0:
-                parts.append(xi[k - 1:k])
-        return np.concatenate(parts)
+        w = np.empty(self.n_w)
+        w[self._x_idx] = xs
+        w[self._u_idx] = us
+        w[self._xi_idx] = 0.0 if tube_slack is None else tube_slack
+        return w
 
     def solve(self, params: np.ndarray, guess: np.ndarray, duals: tuple | None = None,
               backup: bool = False) -> tuple[bool, np.ndarray, dict]:
@@ -284,22 +295,23 @@ class FollowerOCP:
         ``info``: ``status``, ``iterations``, ``cost`` (unscaled objective) and
         ``duals`` (the multipliers, to pass back as ``duals`` for the next solve of the same
         follower: IPOPT then starts from them; fatrop takes a primal guess only and
-        initialises its multipliers itself).  Inputs go in positionally as ``DM`` (the fixed
-        bounds converted once), which avoids most of the per-call conversion overhead of the
-        keyword interface.
+        initialises its multipliers itself).  The solver runs on preallocated numpy buffers
+        (``casadi_ns.BufferedFunction``; the fixed bounds written once): no ``DM``
+        conversion per call.
         """
-        lam_x, lam_g = (self._zero_x, self._zero_g) if duals is None else duals
-        solver = self.solver
-        if backup and self.solver_name != "ipopt":
-            if self._backup is None:
-                self._backup = ca.nlpsol(*self._backup_args)
-            solver = self._backup
-        out = solver.call([ca.DM(guess), ca.DM(params), *self._bounds, lam_x, lam_g])
-        st = solver.stats()
+        buffered = self._buffers[backup and self.solver_name != "ipopt"]
+        x0, p, lam_x0, lam_g0 = (buffered.inputs[i] for i in (0, 1, 6, 7))
+        x0[:], p[:] = guess, params
+        if duals is None:
+            lam_x0[:], lam_g0[:] = 0.0, 0.0
+        else:
+            lam_x0[:], lam_g0[:] = duals
+        x, cost, _, lam_x, lam_g, _ = buffered.evaluate()
+        st = buffered.stats()
         status = str(st.get("return_status", ""))
         ok = bool(st.get("success", False)) or status == "Solved_To_Acceptable_Level"
-        w = out[0].full().ravel()
+        w = x.copy()
         ok = ok and bool(np.all(np.isfinite(w)))
         return ok, w, {"status": status, "iterations": int(st.get("iter_count", -1)),
-                       "cost": float(out[1]) / self.cost_scale,
-                       "duals": (out[3], out[4]) if ok else None}
+                       "cost": float(cost[0]) / self.cost_scale,
+                       "duals": (lam_x.copy(), lam_g.copy()) if ok else None}

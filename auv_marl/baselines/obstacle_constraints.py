@@ -108,6 +108,57 @@ def slots_for(field: Any) -> ObstacleSlots:
                          boxes=len(field.box_centers))
 
 
+class ObstacleParams:
+    """The OCP's numeric obstacle parameter block for one field, laid out once.
+
+    Only the active flags change between solves (the map is known, Assumptions 1–2), so the
+    geometry is written once and :meth:`__call__` sets the flags.
+
+    Args:
+        field: The scenario's ``ObstacleField``.
+        slots: Slot counts (at least the field's); unused slots are far away and off.
+
+    """
+
+    def __init__(self, field: Any, slots: ObstacleSlots) -> None:
+        # obstacle index of each kind-grouped column (the field orders its SDF columns by
+        # obstacle, ``column_order`` maps obstacle → grouped column)
+        by_column = np.argsort(field.column_order) if field.n_obstacles else np.zeros(0, int)
+        out: list = []
+        flag_at, flag_obstacle = [], []
+        far, col = 1e4, 0
+        kinds = (
+            (slots.spheres, len(field.sphere_radii), [far, far, far, 1.0],
+             lambda k: [*field.sphere_centers[k], field.sphere_radii[k]]),
+            (slots.cylinders, len(field.cylinder_radii), [far, far, far, 1.0, 1.0],
+             lambda k: [*field.cylinder_centers_xy[k],
+                        0.5 * (field.cylinder_z_min[k] + field.cylinder_z_max[k]),
+                        0.5 * (field.cylinder_z_max[k] - field.cylinder_z_min[k]),
+                        field.cylinder_radii[k]]),
+            (slots.boxes, len(field.box_centers), [far, far, far, 1.0, 1.0, 1.0],
+             lambda k: [*field.box_centers[k], *field.box_half_extents[k]]),
+        )
+        for n_slots, n_real, unused, geometry in kinds:
+            for k in range(n_slots):
+                if k < n_real:
+                    out += geometry(k)
+                    flag_at.append(len(out))
+                    flag_obstacle.append(int(by_column[col]))
+                    col += 1
+                    out.append(0.0)
+                else:
+                    out += [*unused, 0.0]
+        self.base = np.asarray(out, dtype=float)
+        self._flag_at = np.asarray(flag_at, dtype=int)
+        self._flag_obstacle = np.asarray(flag_obstacle, dtype=int)
+
+    def __call__(self, in_range: np.ndarray) -> np.ndarray:
+        """Parameter block with obstacle o's slot active iff ``in_range[o]`` (field order)."""
+        out = self.base.copy()
+        out[self._flag_at] = np.asarray(in_range, dtype=float)[self._flag_obstacle]
+        return out
+
+
 def obstacle_params(field: Any, slots: ObstacleSlots, position: np.ndarray,
                     horizon_h: float) -> np.ndarray:
     """Numeric parameter block for ``field``; slots whose obstacle is farther than h are off.
@@ -119,31 +170,40 @@ def obstacle_params(field: Any, slots: ObstacleSlots, position: np.ndarray,
         horizon_h: h [m].
 
     """
-    sd_all = field.signed_distance(position[None, :])[0] if field.n_obstacles else np.zeros(0)
-    sd_grouped = sd_all[np.argsort(field.column_order)] if field.n_obstacles else sd_all
-    out, col = [], 0
-    far = 1e4
-    for k in range(slots.spheres):
-        if k < len(field.sphere_radii):
-            act = float(sd_grouped[col] <= horizon_h)
-            out += [*field.sphere_centers[k], field.sphere_radii[k], act]
-            col += 1
-        else:
-            out += [far, far, far, 1.0, 0.0]
-    for k in range(slots.cylinders):
-        if k < len(field.cylinder_radii):
-            act = float(sd_grouped[col] <= horizon_h)
-            z0, z1 = field.cylinder_z_min[k], field.cylinder_z_max[k]
-            out += [*field.cylinder_centers_xy[k], 0.5 * (z0 + z1), 0.5 * (z1 - z0),
-                    field.cylinder_radii[k], act]
-            col += 1
-        else:
-            out += [far, far, far, 1.0, 1.0, 0.0]
-    for k in range(slots.boxes):
-        if k < len(field.box_centers):
-            act = float(sd_grouped[col] <= horizon_h)
-            out += [*field.box_centers[k], *field.box_half_extents[k], act]
-            col += 1
-        else:
-            out += [far, far, far, 1.0, 1.0, 1.0, 0.0]
-    return np.asarray(out, dtype=float)
+    sd = field.signed_distance(position[None, :])[0] if field.n_obstacles else np.zeros(0)
+    return ObstacleParams(field, slots)(sd <= horizon_h)
+
+
+class RangeMonitor:
+    """Which obstacles are within h of a moving point (eq. 7), without an SDF call per step.
+
+    The field's signed distances are exact (``world/_sdf.py``), hence 1-Lipschitz in the
+    point: after an exact evaluation at p₀ with distances d_o, no flag ``d_o ≤ h`` can change
+    while ‖p − p₀‖ < min_o |d_o − h|, so the exact SDF is re-evaluated only once the point
+    has moved that far.  ``evaluations`` counts the exact evaluations.
+
+    Args:
+        field: The scenario's ``ObstacleField``.
+        horizon_h: h [m] (``math.inf``: every obstacle counts).
+
+    """
+
+    def __init__(self, field: Any, horizon_h: float) -> None:
+        self.field, self.horizon_h = field, float(horizon_h)
+        self._at: np.ndarray | None = None
+        self._flags = np.zeros(field.n_obstacles, dtype=bool)
+        self._radius = 0.0
+        self.evaluations = 0
+
+    def __call__(self, position: np.ndarray) -> np.ndarray:
+        """(K,) bool, obstacle o (field order) has signed distance ≤ h from ``position``."""
+        if not self.field.n_obstacles:
+            return self._flags
+        if self._at is not None and float(np.linalg.norm(position - self._at)) < self._radius:
+            return self._flags
+        sd = self.field.signed_distance(np.asarray(position, dtype=float)[None, :])[0]
+        self.evaluations += 1
+        self._at = np.array(position, dtype=float)
+        self._flags = sd <= self.horizon_h
+        self._radius = float(np.min(np.abs(sd - self.horizon_h)))
+        return self._flags

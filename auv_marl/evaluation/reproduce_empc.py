@@ -6,6 +6,10 @@ see ``backstepping.unbounded_env`` — and ``backstepping_saturated``) one seede
 and these metrics are reported (JSON: ``scenario → policy → metric``):
 
 - ``ocp_solves`` (per follower), ``failures``, ``wall_time_s`` (whole run),
+- for ``empc`` and ``mpc``: ``env_wall_time_s``, the same loop with the run's actions
+  replayed and no controller (the environment's share of ``wall_time_s``); for ``empc``:
+  ``mpc_over_empc`` = MPC/EMPC ratios of ``ocp_solves``, ``wall_time`` and ``policy_time``
+  (wall time minus the environment's share),
 - ``path_length`` (sum over followers, m) and ``path_length_per_agent``,
 - ``formation_rmse`` — RMS formation error over t ≥ ``SETTLE_S`` (after convergence),
 - ``convergence_time_s`` (env metric: error < 0.5 m for good), ``min_obstacle_clearance``,
@@ -35,7 +39,13 @@ TARGET_TOL_M = 1.0
 PAPER_BOUNDS = np.array([2.0, 2.0, 2.0, 1.0])
 
 
-def _episode(scenario: str, policy_name: str, seed: int, steps: int | None) -> dict[str, Any]:
+def _episode(scenario: str, policy_name: str, seed: int, steps: int | None,
+             replay: list | None = None) -> dict[str, Any]:
+    """One seeded episode and its metrics.
+
+    ``replay``: actions to apply instead of the policy's (the same loop, the views built but
+    unused: the environment's share of the run that produced them).
+    """
     import auv_marl
     import auv_marl.baselines.backstepping as bs
     import auv_marl.baselines.empc  # noqa: F401  (registers empc, mpc)
@@ -49,12 +59,15 @@ def _episode(scenario: str, policy_name: str, seed: int, steps: int | None) -> d
     registered, params = VARIANTS.get(policy_name, (policy_name, {}))
     policy = make_policy(registered, **params)
     env.reset(seed=seed)
-    policy.reset(env, seed)
-    errors, positions, speeds, times = [], [], [], []
+    if replay is None:
+        policy.reset(env, seed)
+    errors, positions, speeds, times, applied_actions = [], [], [], [], []
     violations = 0
     start = time.perf_counter()
     while env.agents:
-        actions = policy.act(env.local_views())
+        views = env.local_views()
+        actions = policy.act(views) if replay is None else replay[len(applied_actions)]
+        applied_actions.append(actions)
         _, _, _, _, infos = env.step(actions)
         applied = np.concatenate(env.core_state.applied)
         violations += int(np.sum(np.any(np.abs(applied) > PAPER_BOUNDS + 1e-9, axis=1)))
@@ -69,7 +82,7 @@ def _episode(scenario: str, policy_name: str, seed: int, steps: int | None) -> d
     errors = np.asarray(errors)
     t = np.asarray(times)
     late = errors[t >= SETTLE_S]
-    stats = policy.stats()
+    stats = policy.stats() if replay is None else {}
     solves = stats.get("ocp_solves", {a: 0 for a in env.spec_core.agent_names})
     return {
         "ocp_solves": solves,
@@ -86,6 +99,7 @@ def _episode(scenario: str, policy_name: str, seed: int, steps: int | None) -> d
         "speed_violations": violations,
         "reached_target": bool(errors[-1].max() <= TARGET_TOL_M),
         "_series": {"t": t, "positions": np.asarray(positions), "speeds": np.asarray(speeds)},
+        "_actions": applied_actions,
     }
 
 
@@ -97,11 +111,23 @@ def reproduce(quick: bool = False, plots_dir: str | None = None, seed: int = 0) 
         result[label] = {}
         for name in POLICIES:
             result[label][name] = _episode(scenario, name, seed, steps)
+        per = result[label]
+        for name in ("empc", "mpc"):  # the environment's share of the run
+            per[name]["env_wall_time_s"] = _episode(scenario, name, seed, steps,
+                                                    replay=per[name]["_actions"])["wall_time_s"]
+        e, m = per["empc"], per["mpc"]
+        e["mpc_over_empc"] = {
+            "ocp_solves": sum(m["ocp_solves"].values()) / max(sum(e["ocp_solves"].values()), 1),
+            "wall_time": m["wall_time_s"] / max(e["wall_time_s"], 1e-9),
+            "policy_time": (m["wall_time_s"] - m["env_wall_time_s"])
+            / max(e["wall_time_s"] - e["env_wall_time_s"], 1e-9),
+        }
     if plots_dir is not None:
         _plots(result, plots_dir)
     for per in result.values():
         for metrics in per.values():
             metrics.pop("_series", None)
+            metrics.pop("_actions", None)
     return result
 
 
@@ -151,8 +177,10 @@ def format_report(result: dict) -> str:
                 f"{m['collisions']:5d} {m['speed_violations']:10d} {str(m['reached_target']):>6s}"
             )
         e, mp = per["empc"], per["mpc"]
-        ratio = sum(mp["ocp_solves"].values()) / max(sum(e["ocp_solves"].values()), 1)
-        lines.append(f"MPC/EMPC: OCP solves {ratio:.2f}x, wall time "
-                     f"{mp['wall_time_s'] / max(e['wall_time_s'], 1e-9):.2f}x")
+        ratio = e["mpc_over_empc"]
+        lines.append(f"MPC/EMPC: OCP solves {ratio['ocp_solves']:.2f}x, wall time "
+                     f"{ratio['wall_time']:.2f}x; environment alone (the run's actions "
+                     f"replayed) {mp['env_wall_time_s']:.2f} s / {e['env_wall_time_s']:.2f} s, "
+                     f"policy time {ratio['policy_time']:.2f}x")
         lines.append("")
     return "\n".join(lines)

@@ -8,9 +8,20 @@ import pytest
 import auv_marl
 import auv_marl.baselines.empc  # noqa: F401
 from auv_marl.baselines import make_policy
-from auv_marl.baselines.casadi_ns import casadi_model_rhs
+from auv_marl.baselines.casadi_ns import BufferedFunction, casadi_model_rhs
+from auv_marl.baselines.empc_assumed import (
+    TerminalRollout,
+    compatibility_conflicts,
+    terminal_control,
+)
 from auv_marl.baselines.empc_ocp import FollowerOCP, OCPLayout, OCPWeights
-from auv_marl.baselines.obstacle_constraints import ObstacleSlots, obstacle_values
+from auv_marl.baselines.obstacle_constraints import (
+    ObstacleSlots,
+    RangeMonitor,
+    obstacle_params,
+    obstacle_values,
+    slots_for,
+)
 from auv_marl.cli import run_episode
 from auv_marl.dynamics import get_model
 
@@ -71,6 +82,96 @@ def test_fatrop_solves_the_stage_ordered_ocp_like_ipopt():
     m = np.arange(len(xf))[:, None] * 0.1
     neighbour = np.array([1.0, 1.7, 0.2]) + np.array([1.0, 1.0, 0.5]) * m
     assert np.min(np.linalg.norm(xf[1:, :3] - neighbour[1:], axis=1)) >= 1.0 - 1e-4
+
+
+def test_compatibility_conflict_means_the_ocp_is_infeasible():
+    """The pre-check that skips eq. (35) is sound: where it reports a conflict, fatrop cannot
+    solve the OCP with the compatibility constraint; without a conflict the same OCP solves."""
+    ocp, params, guess = _small_ocp("fatrop")
+    layout = ocp.layout
+    blocks = layout.blocks()
+    offsets = np.cumsum([0] + [int(np.prod(b)) for b in blocks.values()])
+    at = dict(zip(blocks, offsets[:-1]))
+    n1 = layout.n + 1
+    neighbour = params[at["p_nb"]:at["p_nb"] + 3 * n1].reshape(n1, 3)
+    margin = params[at["nb_margin"]:at["nb_margin"] + 1]
+    ok, w, _ = ocp.solve(params, guess)  # compatibility off: its optimum is a feasible plan
+    assert ok
+    plan = ocp.split(w)[0][:, :3]
+    for own, conflict in ((neighbour + [0.0, -0.3, 0.0], True), (plan, False)):
+        assert compatibility_conflicts(own, [neighbour], margin, 0.4) is conflict
+        trial = params.copy()
+        trial[at["p_own"]:at["p_own"] + 3 * n1] = own.reshape(-1)
+        trial[at["compat"]] = 0.4
+        ok, _, _ = ocp.solve(trial, guess)
+        assert ok is not conflict
+
+
+def test_terminal_rollout_matches_a_numpy_rk4_loop():
+    """The compiled closed-loop rollout of −K_i is the plant model + RK4 + terminal_control."""
+    model = get_model("kinematic_auv")
+    params = model.presets["empc"]
+    limits = np.array([2.0, 2.0, 2.0, 1.0])
+    n, dt = 8, 0.1
+    rollout = TerminalRollout(model, params, n, dt, 3.0, 1.5, limits)
+    rng = np.random.default_rng(3)
+
+    def f(x, u):
+        return model.derivative(x[None], u[None], np.zeros((1, 4)), np.zeros((1, 3)), params,
+                                np)[0]
+
+    for _ in range(5):
+        p_des = rng.normal(size=(n + 1, 3)) * 3
+        v_d, psi_d = rng.normal(size=3), float(rng.normal() * 3)
+        plan, shift = rng.normal(size=(n + 1, 4)), int(rng.integers(0, n + 3))
+        head = plan[min(shift, n):]
+        rows, inputs = list(head), []
+        while len(rows) < n + 1:
+            x = rows[-1]
+            u = terminal_control(x, p_des[len(rows) - 1], v_d, psi_d, 3.0, 1.5, limits)
+            k1 = f(x, u)
+            k2 = f(x + 0.5 * dt * k1, u)
+            k3 = f(x + 0.5 * dt * k2, u)
+            k4 = f(x + dt * k3, u)
+            rows.append(x + dt / 6 * (k1 + 2 * k2 + 2 * k3 + k4))
+            inputs.append(u)
+        xs, us = rollout.assumed(plan, shift, p_des, v_d, psi_d)
+        assert np.allclose(xs, np.asarray(rows), atol=1e-12)
+        assert np.allclose(us, np.asarray(inputs).reshape(-1, 4), atol=1e-12)
+        assert np.all(np.abs(us) <= limits + 1e-12)
+
+
+def test_range_monitor_matches_exact_signed_distances():
+    """eq. (7) flags from the Lipschitz-cached monitor equal the exact SDF test at every step,
+    with far fewer exact evaluations; the OCP's obstacle block carries those flags."""
+    field = auv_marl.make_env("empc_obstacles").spec_core.obstacles
+    monitor = RangeMonitor(field, 15.0)
+    rng = np.random.default_rng(0)
+    point, seen = np.array([0.0, 0.0, 8.0]), set()
+    for _ in range(400):
+        point = point + rng.uniform(-0.1, 0.3, 3)
+        exact = field.signed_distance(point[None])[0] <= 15.0
+        assert np.array_equal(monitor(point), exact)
+        seen.add(tuple(exact))
+    assert len(seen) >= 3  # the path crosses range boundaries
+    assert 0 < monitor.evaluations < 100
+    slots = slots_for(field)
+    block = obstacle_params(field, slots, point, 15.0)
+    flag_at = np.cumsum([5] * slots.spheres + [6] * slots.cylinders + [7] * slots.boxes) - 1
+    assert block.size == slots.param_size
+    assert np.array_equal(block[flag_at][field.column_order], exact.astype(float))
+
+
+def test_buffered_function_matches_the_function_call():
+    x, p = ca.SX.sym("x", 3), ca.SX.sym("p", 2)
+    fun = ca.Function("f", [x, p], [ca.sumsqr(x) * p[0], x * p[1]])
+    buffered = BufferedFunction(fun)
+    buffered.inputs[0][:], buffered.inputs[1][:] = [1.0, 2.0, 3.0], [2.0, 3.0]
+    value, scaled = buffered.evaluate()
+    assert value[0] == 28.0 and np.array_equal(scaled, [3.0, 6.0, 9.0])
+    sparse = ca.Function("s", [x], [ca.SX(ca.Sparsity.diag(3))])
+    with pytest.raises(ValueError, match="not dense"):
+        BufferedFunction(sparse)
 
 
 def test_shim_matches_plant_model():
@@ -220,6 +321,11 @@ def test_reproduce_quick_has_issue_keys():
     for scenario in ("A", "B"):
         for policy in ("empc", "mpc", "backstepping", "backstepping_saturated"):
             assert keys <= set(result[scenario][policy])
+        ratios = result[scenario]["empc"]["mpc_over_empc"]
+        assert set(ratios) == {"ocp_solves", "wall_time", "policy_time"}
+        for policy in ("empc", "mpc"):
+            run = result[scenario][policy]
+            assert 0 < run["env_wall_time_s"] < run["wall_time_s"]
     assert "Scenario B" in format_report(result)
 
 
