@@ -25,9 +25,24 @@ is inactive, so the certificate of ``lmi.py`` applies to the formation error. Th
 read from the scenario's leader reference at ``reset`` (mission knowledge, like the
 formation offsets).
 
+Sampling (``sampling_period`` T, default the scenario's ``baseline.sampling_period``, else the
+env step dt): eq. (18) is a sampled-data law with period T = R·dt, R a positive integer. The
+consensus command u_i(k) is recomputed at env steps s = kR only, from the messages received by
+then, and held until the next sample; the follower broadcasts only at the sampling instants
+(transmit decision at s with (s + 1) mod R = 0, the state at s + 1 goes out), and message ages
+are converted to periods, age_T = age_steps / R (a multiple of R on that grid; anything else is
+an error, since eq. 18 has no meaning for off-grid information). Delays, M̄ and the own history
+are in periods of T. R = 1 is the paper's setting (env step = T).
+
 The command is a pose acceleration. For ``double_integrator_auv`` it is the input itself;
 for ``auv5_full`` it is mapped to body forces by the computed-torque (feedback
-linearization) map ``dynamics.computed_torque_auv5`` on the nominal model.
+linearization) map ``dynamics.computed_torque_auv5`` on the nominal model, re-evaluated at
+**every env step** from the vehicle's own current state (local, no communication). With
+R = 1 the torque is computed at the sample and held over T while ν changes (the pose
+acceleration then misses u_i by up to ~10⁻¹ m/s², rad/s² in the transient, and the offset
+left is of order that error / k_p); with R > 1 it is an inner feedback-linearizing loop R
+times faster than the consensus loop, with a residual about R times smaller
+(``lmi_spiral_delay_auv5``: R = 10; docs/baselines/lmi_consensus.md).
 
 Stats: ``input_set_violations`` (commands outside U: must stay 0), ``projection_active``
 (commands S_U changed), ``min_scaling`` (smallest h_i(k) = ‖S_U(π)‖/‖π‖ of eq. 19 among
@@ -64,6 +79,7 @@ class LMIConsensus:
         position_channel: str = "position",
         velocity_channel: str = "velocity",
         leader_feedforward: bool = False,
+        sampling_period: float | None = None,
     ) -> None:
         if k_p < 0 or k_v < 0:
             raise ValueError(f"gains must be >= 0, got k_p={k_p}, k_v={k_v}")
@@ -73,6 +89,9 @@ class LMIConsensus:
         self.input_set = paper_input_set() if input_set is None else input_set
         self.position_channel, self.velocity_channel = position_channel, velocity_channel
         self.leader_feedforward = bool(leader_feedforward)
+        if sampling_period is not None and not sampling_period > 0:
+            raise ValueError(f"sampling_period: expected > 0 s, got {sampling_period}")
+        self.sampling_period = sampling_period
 
     def reset(self, env: Any, seed: int | None) -> None:
         """Check the scenario (models, channels, spanning trees) and clear the histories."""
@@ -102,8 +121,13 @@ class LMIConsensus:
             )
         self._formation = spec.formation
         self._reference = spec.reference
-        self._dt = float(spec.dt)
+        # R env steps per sample and T = R·dt, fixed at reset (read by the reproduction)
+        self.sampling_steps = sampling_ratio(
+            float(spec.dt), self.sampling_period, env.scenario.baseline or {},
+            spec.leader.transmit_period_steps)
+        self.period = self.sampling_steps * float(spec.dt)
         self._size = action_size(env)
+        self._command: dict[str, np.ndarray] = {}
         self._history: dict[str, deque] = {
             name: deque(maxlen=self.max_delay_steps + 1) for name in self._groups
         }
@@ -119,13 +143,15 @@ class LMIConsensus:
     def _leader_input(self, t: float) -> np.ndarray:
         """u_0(k): the planned leader's discrete pose acceleration (ξ2_0(k+1) − ξ2_0(k)) / T.
 
+        T is the sampling period (the command is held over it), not the env step.
+
         The mission path is known a priori (the spiral of SPEC §2); with this feed-forward the
         error dynamics are exactly eq. (24), which the paper derives for an unforced leader.
         The leader message carries pitch 0, so the pitch entry is 0.
         """
-        now, nxt = self._reference.sample(t), self._reference.sample(t + self._dt)
-        accel = (np.asarray(nxt.velocity) - np.asarray(now.velocity)) / self._dt
-        yaw_accel = (float(nxt.yaw_rate) - float(now.yaw_rate)) / self._dt
+        now, nxt = self._reference.sample(t), self._reference.sample(t + self.period)
+        accel = (np.asarray(nxt.velocity) - np.asarray(now.velocity)) / self.period
+        yaw_accel = (float(nxt.yaw_rate) - float(now.yaw_rate)) / self.period
         return np.array([accel[0], accel[1], accel[2], 0.0, yaw_accel])
 
     def _pose_and_rates(self, view: Any) -> np.ndarray:
@@ -156,6 +182,13 @@ class LMIConsensus:
         ):
             if not valid or weight == 0:
                 continue
+            if age % self.sampling_steps:
+                raise ValueError(
+                    f"lmi_consensus ({view.agent}): message from node {sender} on {channel!r} "
+                    f"is {age} env steps old, not a multiple of the {self.sampling_steps} steps of "
+                    "one sampling period (the sender transmits off the sampling grid)"
+                )
+            age //= self.sampling_steps
             if age > self.max_delay_steps or age >= len(own_history):
                 self._counts["stale_dropped"] += 1
                 continue
@@ -171,45 +204,96 @@ class LMIConsensus:
         return total
 
     def act(self, views: dict[str, Any]) -> dict[str, np.ndarray]:
-        """Eq. (18) for every agent in ``views``."""
+        """Eq. (18) for every agent in ``views`` at sampling instants, held in between.
+
+        The computed torque of ``auv5_full`` agents is evaluated every call (one batched
+        call per group) from each agent's own current state.
+        """
+        commands = {}
+        for agent, view in views.items():
+            if view.step % self.sampling_steps == 0 or agent not in self._command:
+                self._command[agent] = self._sample(view)
+            commands[agent] = self._command[agent]
+        inputs = dict(commands)
+        for group in {id(self._groups[a]): self._groups[a] for a in views}.values():
+            if group.model.name != "auv5_full":
+                continue
+            names = [a for a in views if self._groups[a] is group]
+            torques = computed_torque_auv5(
+                np.stack([views[a].state for a in names]),
+                np.stack([commands[a] for a in names]),
+                group.params_nominal,
+                np,
+            )
+            inputs.update(zip(names, torques))
         actions = {}
         for agent, view in views.items():
-            group = self._groups[agent]
-            xi = self._pose_and_rates(view)
-            history = self._history[agent]
-            history.append(xi)
-            offsets3 = self._formation.offsets(view.t, 0.0, np)
-            offsets = np.concatenate([offsets3, np.zeros((len(offsets3), 7))], axis=1)
-            raw = self.k_p * self._consensus(
-                view, self.position_channel, history, offsets, slice(0, 5)
-            ) + self.k_v * self._consensus(
-                view, self.velocity_channel, history, offsets, slice(5, 10)
-            )
-            if self.leader_feedforward:
-                raw = raw + self._leader_input(view.t)
-            command = radial_projection(raw, self.input_set)
-            self._counts["commands"] += 1
-            self._counts["max_raw_norm"] = max(self._counts["max_raw_norm"],
-                                               float(np.linalg.norm(raw)))
-            if not np.allclose(command, raw, rtol=0, atol=1e-12):
-                self._counts["projection_active"] += 1
-                self._counts["min_scaling"] = min(  # h_i(k) of eq. (19)
-                    self._counts["min_scaling"],
-                    float(np.linalg.norm(command) / np.linalg.norm(raw)))
-            if not self.input_set.contains(command):
-                self._counts["input_set_violations"] += 1
-            if group.model.name == "auv5_full":
-                tau = computed_torque_auv5(
-                    view.state[None], command[None], group.params_nominal, np
-                )[0]
-            else:
-                tau = command
+            tau = inputs[agent]
             action = np.zeros(self._size, dtype=np.float32)
-            action[: tau.size] = np.clip(tau / group.input_limit, -1.0, 1.0)
-            action[-1] = 1.0
+            action[: tau.size] = np.clip(tau / self._groups[agent].input_limit, -1.0, 1.0)
+            action[-1] = 1.0 if (view.step + 1) % self.sampling_steps == 0 else -1.0
             actions[agent] = action
         return actions
+
+    def _sample(self, view: Any) -> np.ndarray:
+        """u_i(k) = S_U[(u_0 +) π_i(k)] at a sampling instant; updates history and stats."""
+        xi = self._pose_and_rates(view)
+        history = self._history[view.agent]
+        history.append(xi)
+        offsets3 = self._formation.offsets(view.t, 0.0, np)
+        offsets = np.concatenate([offsets3, np.zeros((len(offsets3), 7))], axis=1)
+        raw = self.k_p * self._consensus(
+            view, self.position_channel, history, offsets, slice(0, 5)
+        ) + self.k_v * self._consensus(
+            view, self.velocity_channel, history, offsets, slice(5, 10)
+        )
+        if self.leader_feedforward:
+            raw = raw + self._leader_input(view.t)
+        command = radial_projection(raw, self.input_set)
+        self._counts["commands"] += 1
+        self._counts["max_raw_norm"] = max(self._counts["max_raw_norm"],
+                                           float(np.linalg.norm(raw)))
+        if not np.allclose(command, raw, rtol=0, atol=1e-12):
+            self._counts["projection_active"] += 1
+            self._counts["min_scaling"] = min(  # h_i(k) of eq. (19)
+                self._counts["min_scaling"],
+                float(np.linalg.norm(command) / np.linalg.norm(raw)))
+        if not self.input_set.contains(command):
+            self._counts["input_set_violations"] += 1
+        return command
 
     def stats(self) -> dict[str, Any]:
         """Counters of the episode so far."""
         return dict(self._counts)
+
+
+def sampling_ratio(
+    dt: float, sampling_period: float | None, baseline: dict, leader_period_steps: int
+) -> int:
+    """R = T / dt, the env steps per consensus sample (an integer ≥ 1).
+
+    T is ``sampling_period`` if given, else ``baseline["sampling_period"]``, else dt. The
+    leader must broadcast on the sampling grid (its period a multiple of R), so that every
+    message a follower holds at a sample has an age of whole periods.
+
+    Raises:
+        ValueError: if T / dt is not a positive integer (to 1e-9) or the leader's broadcast
+            period is not a multiple of R.
+
+    """
+    if sampling_period is None:
+        sampling_period = baseline.get("sampling_period", dt)
+    period = float(sampling_period)
+    ratio = round(period / dt)
+    if ratio < 1 or abs(ratio * dt - period) > 1e-9 * period:
+        raise ValueError(
+            f"lmi_consensus: sampling period {period} s is not a whole multiple of the env "
+            f"step {dt} s"
+        )
+    if leader_period_steps % ratio:
+        raise ValueError(
+            f"lmi_consensus: the leader broadcasts every {leader_period_steps} env steps, "
+            f"not on the sampling grid of {ratio} steps (T = {period} s, dt = {dt} s); set "
+            f"leader.transmit_period_steps to a multiple of {ratio}"
+        )
+    return ratio

@@ -12,11 +12,17 @@ max_j z_j of Definition 2 / Corollary 1 (the initial consensus errors). Runs:
 * ``gains_50x``: a configuration the certificate rejects, in simulation;
 * ``loss_20pct``: 20 % Bernoulli packet loss on both channels on top of the delays;
 * ``synthesized``: gains from the Theorem 2 synthesis (``lmi_synthesis``), where S_U is active;
-* ``auv5_full``: the same law on the nonlinear 5-DOF AUV through computed torque.
+* ``auv5_full``: the same law on the nonlinear 5-DOF AUV (``lmi_spiral_delay_auv5``): the
+  consensus samples every T = 0.5 s, the computed-torque inner loop runs every env step
+  dt = T/10 from the vehicle's own state;
+* ``auv5_held``: the same without the inner loop (env step T, torque held over T).
 
-Then the certificates: the printed α₁ = 0.136 (with the proof that no gains reach it), the
-paper's sign reading that does reproduce α₂ ≈ 2 (a growth bound), α₁ = 0.002 (α₂, Corollary 1
-bound on h_i), the largest certified rate, and the rejected 50× configuration.
+Every run also reports max_i e_i(t)/e_i(0) at the report times (``relative_error_at``; the
+headline's value at 500 s is ``relative_error_500s``). ``slowest_modes`` gives the modal
+reason why 1 % takes about 870 s with the paper's gains. Then the certificates: the printed
+α₁ = 0.136 (with the proof that no gains reach it), the paper's sign reading that does
+reproduce α₂ ≈ 2 (a growth bound), α₁ = 0.002 (α₂, Corollary 1 bound on h_i), the largest
+certified rate, and the rejected 50× configuration.
 """
 
 from __future__ import annotations
@@ -68,29 +74,39 @@ def _settling(errors: np.ndarray, fraction: float, dt: float) -> float | None:
 
 
 def run_consensus(scenario: Any, steps: int, seed: int, **policy_params: Any) -> dict[str, Any]:
-    """One closed-loop run; returns the error summary and the policy's counters."""
+    """One closed-loop run of ``steps`` sampling periods T; error summary and counters.
+
+    With an env step dt = T / R (``lmi_spiral_delay_auv5``) it runs ``steps · R`` env steps
+    and records the error at the sampling instants, so every time axis is in periods of T.
+    """
     env = auv_marl.make_env(scenario)
     policy = LMIConsensus(**policy_params)
     env.reset(seed=seed)
     policy.reset(env, seed)
+    ratio = policy.sampling_steps
     first = _error_vectors(env)
     history, max_altitude = [np.linalg.norm(first, axis=1)], -np.inf
-    for _ in range(steps):
+    for _ in range(steps * ratio):
         if not env.agents:
             break
         env.step(policy.act(env.local_views()))
-        history.append(np.linalg.norm(_error_vectors(env), axis=1))
+        if env.core_state.step % ratio == 0:
+            history.append(np.linalg.norm(_error_vectors(env), axis=1))
         altitude = np.max(core.positions(env.spec_core, env.core_state, np)[:, 2])
         max_altitude = max(max_altitude, float(altitude))
     errors = np.asarray(history)  # (steps + 1, N)
-    dt = env.scenario.dt
+    dt = policy.period
     at = {f"{t:g}": float(errors[int(round(t / dt))].max())
           for t in REPORT_TIMES if int(round(t / dt)) < len(errors)}
+    relative = {f"{t:g}": float(np.max(errors[int(round(t / dt))] / errors[0]))
+                for t in REPORT_TIMES
+                if int(round(t / dt)) < len(errors) and np.all(errors[0] > 0)}
     z = initial_error_vector(first)
     return {
         "converged_time_s": _settling(errors, 0.01, dt),
         "converged_5pct_time_s": _settling(errors, 0.05, dt),
         "error_at": at,
+        "relative_error_at": relative,
         "final_error": float(errors[-1].max()),
         "initial_error": float(errors[0].max()),
         "error_history": errors.max(axis=1).tolist(),
@@ -112,8 +128,12 @@ def with_loss(probability: float, scenario: str = "lmi_spiral_delay"):
     return dataclasses.replace(base, comm=dataclasses.replace(base.comm, channels=channels))
 
 
-def _full_auv():
-    """The same scenario with the fully actuated nonlinear 5-DOF AUV (WL-2) as the plant."""
+def full_auv_held_torque():
+    """``lmi_spiral_delay`` with the 5-DOF AUV and the computed torque held over T.
+
+    The env steps at T = 0.5 s, so the torque is evaluated once per sample from the state at
+    the sampling instant (no inner loop): the comparison row for ``lmi_spiral_delay_auv5``.
+    """
     scenario = load_scenario("lmi_spiral_delay")
     group = scenario.team[0]
     rows = []
@@ -122,6 +142,41 @@ def _full_auv():
         rows.append(tuple(pose + [0.5, 0.0, 0.0, 0.0, 0.0]))  # surge 0.5 m/s, as the paper
     full = dataclasses.replace(group, model="auv5_full", preset="wl2", initial_states=tuple(rows))
     return dataclasses.replace(scenario, team=(full,))
+
+
+def slowest_modes(problem: Any) -> dict[str, Any]:
+    """Why the 1 % level takes ≥ ~870 s with the paper's gains: the slowest closed-loop mode.
+
+    ``delay_free_pole``: the rightmost continuous-equivalent pole s = ln(λ)/T of the
+    delay-free error dynamics (eq. 24 with H = I, one axis), its time constant −1/Re s, and
+    ln(100)·τ, the time a generic initial error needs to decay to 1 % along that mode.
+    ``delayed_rate``: the same bound per ``lmi.rate_upper_bound`` (worst constant delays in
+    [m, M]). ``same_graph_pole``: the counterfactual (not the paper's) with one graph, L_P,
+    on both channels, which shows that the slow mode is the dual topology's coupling.
+    """
+    from auv_marl.baselines.lmi import rate_upper_bound
+
+    A, A_p, A_v = problem.stacked_dynamics()
+    T = problem.T
+
+    def rightmost(matrix: np.ndarray) -> complex:
+        poles = np.log(np.linalg.eigvals(matrix).astype(complex)) / T
+        return complex(poles[np.argmax(poles.real)])
+
+    pole = rightmost(A + A_p + A_v)
+    same = dataclasses.replace(problem, L_v=problem.L_p, L_v0=problem.L_p0)
+    same_pole = rightmost(sum(same.stacked_dynamics()))
+    delayed = rate_upper_bound(problem) / T
+    ln100 = float(np.log(100.0))
+    return {
+        "delay_free_pole": [pole.real, abs(pole.imag)],
+        "time_constant_s": -1.0 / pole.real,
+        "one_percent_bound_s": ln100 / -pole.real,
+        "delayed_rate_per_s": delayed,
+        "delayed_one_percent_bound_s": ln100 / delayed if delayed > 0 else None,
+        "same_graph_pole": [same_pole.real, abs(same_pole.imag)],
+        "same_graph_one_percent_bound_s": ln100 / -same_pole.real,
+    }
 
 
 def best_decay_rate_over_gains(problem: Any) -> tuple[float, float, float]:
@@ -206,7 +261,10 @@ def reproduce(quick: bool = False, plots_dir: str | None = None, seed: int = 0) 
         "gains_50x": run_consensus("lmi_spiral_delay", steps, seed, k_p=0.1, k_v=4.0,
                                    leader_feedforward=True),
         "loss_20pct": run_consensus(with_loss(0.2), steps, seed, leader_feedforward=True),
-        "auv5_full": run_consensus(_full_auv(), steps, seed, leader_feedforward=True),
+        "auv5_full": run_consensus("lmi_spiral_delay_auv5", steps, seed,
+                                   leader_feedforward=True),
+        "auv5_held": run_consensus(full_auv_held_torque(), steps, seed,
+                                   leader_feedforward=True),
     }
     if synthesis["k_p"] is not None:
         runs["synthesized"] = run_consensus("lmi_spiral_delay", steps, seed,
@@ -214,12 +272,17 @@ def reproduce(quick: bool = False, plots_dir: str | None = None, seed: int = 0) 
                                             leader_feedforward=True)
     head = runs["paper_ff"]
     certificate = certificate_summary(head["max_z"])
+    from auv_marl.baselines.lmi import paper_problem
+
+    modes = slowest_modes(paper_problem())
     result = {
         "steps": steps,
         "runs": runs,
         "certificate": certificate,
         "synthesis": synthesis,
+        "modes": modes,
         "converged_time_s": head["converged_time_s"],
+        "relative_error_500s": head["relative_error_at"].get("500"),
         "input_set_violations": sum(r["input_set_violations"] for r in runs.values()),
         "projection_active": {k: r["projection_active"] for k, r in runs.items()},
         "lmi_feasible": certificate["lmi_feasible"],
@@ -256,8 +319,8 @@ def format_report(result: dict) -> str:
     """The reproduction as text tables."""
     lines = [f"LMI reproduction (lmi_spiral_delay, {result['steps']} steps of 0.5 s)", ""]
     header = f"{'run':12s} " + " ".join(f"e({t:g}s)".rjust(9) for t in REPORT_TIMES)
-    header += (f" {'final':>7s} {'conv1%':>7s} {'conv5%':>7s} {'viol.':>5s} {'S_U act.':>8s}"
-               f" {'max|pi|':>7s} {'max z':>6s}")
+    header += (f" {'final':>7s} {'rel500':>6s} {'conv1%':>7s} {'conv5%':>7s} {'viol.':>5s}"
+               f" {'S_U act.':>8s} {'max|pi|':>7s} {'max z':>6s}")
     lines.append(header)
     for key, r in result["runs"].items():
         cells = " ".join(
@@ -266,14 +329,27 @@ def format_report(result: dict) -> str:
         )
         conv = ["never" if r[k] is None else f"{r[k]:.1f}"
                 for k in ("converged_time_s", "converged_5pct_time_s")]
+        rel = r["relative_error_at"].get("500")
+        rel = "-" if rel is None else f"{100 * rel:.1f}%"
         lines.append(
-            f"{key:12s} {cells} {r['final_error']:7.3f} {conv[0]:>7s} {conv[1]:>7s} "
+            f"{key:12s} {cells} {r['final_error']:7.3f} {rel:>6s} {conv[0]:>7s} {conv[1]:>7s} "
             f"{r['input_set_violations']:5d} {r['projection_active']:8d} "
             f"{r['max_raw_norm']:7.3f} {r['max_z']:6.2f}"
         )
-    c, s = result["certificate"], result["synthesis"]
+    c, s, m = result["certificate"], result["synthesis"], result["modes"]
     h = c["corollary1_h_lower_bound"]
+    delayed = m["delayed_one_percent_bound_s"]
     lines += [
+        "rel500: max over followers of e_i(500 s) / e_i(0); conv1%/conv5%: time after which "
+        "every e_i stays below 1 %/5 % of e_i(0)",
+        "",
+        f"slowest closed-loop mode, paper gains, no delay: s = {m['delay_free_pole'][0]:.5f} "
+        f"+- {m['delay_free_pole'][1]:.5f}j 1/s, time constant {m['time_constant_s']:.0f} s, "
+        f"so 1 % of a generic initial error needs about {m['one_percent_bound_s']:.0f} s",
+        f"  worst constant delays in [m, M]: rate {m['delayed_rate_per_s']:.5f} 1/s, 1 % needs "
+        f"about {'-' if delayed is None else f'{delayed:.0f}'} s; counterfactual one graph "
+        f"(L_P) on both channels: s = {m['same_graph_pole'][0]:.4f} 1/s, 1 % in about "
+        f"{m['same_graph_one_percent_bound_s']:.0f} s",
         "",
         f"certificate, alpha1 = {c['alpha1_printed']} (printed): feasible "
         f"{c['lmi_feasible_printed']} ({c['status_printed']})",

@@ -6,7 +6,7 @@ import pytest
 
 import auv_marl
 from auv_marl.baselines.consensus import LMIConsensus
-from auv_marl.evaluation.reproduce_lmi import _full_auv, run_consensus
+from auv_marl.evaluation.reproduce_lmi import full_auv_held_torque, run_consensus
 from auv_marl.scenario import load_scenario
 
 STEPS = 240  # 120 s of the paper's 1000 s
@@ -27,7 +27,7 @@ def test_large_gains_activate_s_u_but_never_leave_u():
 
 
 def test_same_law_drives_the_nonlinear_auv_through_computed_torque():
-    run = run_consensus(_full_auv(), STEPS, seed=0)
+    run = run_consensus(full_auv_held_torque(), STEPS, seed=0)
     assert run["numerical_failure"] == ""
     assert run["final_error"] < 0.6 * run["initial_error"]
 
@@ -64,7 +64,7 @@ def test_yaw_consensus_takes_the_short_way_across_pi():
     own = np.zeros(10)
     own[4] = -np.pi + 0.1
     policy = LMIConsensus()
-    policy._counts = {"stale_dropped": 0}
+    policy._counts, policy.sampling_steps = {"stale_dropped": 0}, 1
     term = policy._consensus(view, "position", deque([own]), np.zeros((1, 10)), slice(0, 5))
     assert term[4] == pytest.approx(-0.2)
 
@@ -97,6 +97,95 @@ def test_leader_feedforward_removes_the_tracking_error_of_the_accelerating_spira
     assert plain["final_error"] > 0.5  # the law of eq. (18) lags the turning leader
     assert fed["final_error"] < 1e-3 * plain["final_error"]
     assert fed["input_set_violations"] == 0
+
+
+def test_sampling_grid_of_ten_env_steps_reproduces_the_paper_grid_exactly():
+    """lmi_spiral_delay_auv5's encoding of delays and broadcasts in dt = T/10 steps.
+
+    With the double integrator the fine-stepped run must be the T-stepped run: same delays
+    seen at every sample (they are active from t = 4 s), same commands, same errors.
+    """
+    import numpy as np
+
+    fine = load_scenario("lmi_spiral_delay_auv5")
+    fine = dataclasses.replace(fine, team=load_scenario("lmi_spiral_delay").team)
+    coarse = run_consensus("lmi_spiral_delay", 40, seed=0, leader_feedforward=True)
+    stepped = run_consensus(fine, 40, seed=0, leader_feedforward=True)
+    assert stepped["commands"] == coarse["commands"] == 5 * 40
+    np.testing.assert_allclose(stepped["error_history"], coarse["error_history"], rtol=1e-9)
+
+
+def _in_formation_auv5(scenario):
+    """``scenario`` (auv5_full) with every follower at its slot, moving with the leader."""
+    import numpy as np
+
+    env = auv_marl.make_env(scenario)
+    env.reset(seed=0)
+    ref = env.spec_core.reference.sample(0.0)
+    psi, velocity = float(ref.heading), np.asarray(ref.velocity)
+    body = [np.cos(psi) * velocity[0] + np.sin(psi) * velocity[1],
+            -np.sin(psi) * velocity[0] + np.cos(psi) * velocity[1], velocity[2]]
+    rows = tuple(
+        tuple(float(v) for v in np.concatenate([
+            np.asarray(ref.position) + d, [0.0, psi], body, [0.0, float(ref.yaw_rate)]]))
+        for d in env.spec_core.formation.offsets(0.0, 0.0, np)
+    )
+    return dataclasses.replace(scenario, team=(dataclasses.replace(scenario.team[0],
+                                                                   initial_states=rows),))
+
+
+def test_inner_computed_torque_loop_tracks_u_where_the_held_torque_does_not():
+    """The 5-DOF AUV realises the double integrator of eq. (15) only with the inner loop.
+
+    Over one sampling period the pose rates must change by T·u_i(k). With the torque held
+    over T the Munk moment and Coriolis terms drift (ψ̈ off by several 10⁻² rad/s²); with it
+    re-evaluated every dt = T/10 the residual is about ten times smaller. Starting in formation on
+    the spiral, the formation error the residual builds up shrinks likewise.
+    """
+    import numpy as np
+
+    from auv_marl.envs import core
+
+    def residual(scenario, periods=8):
+        env = auv_marl.make_env(scenario)
+        env.reset(seed=0)
+        policy = LMIConsensus(leader_feedforward=True)
+        policy.reset(env, 0)
+        worst = 0.0
+        for _ in range(periods):
+            before = np.asarray(core.group_messages(env.spec_core, env.core_state, np))
+            for _ in range(policy.sampling_steps):
+                env.step(policy.act(env.local_views()))
+            after = np.asarray(core.group_messages(env.spec_core, env.core_state, np))
+            command = np.stack([policy._command[a] for a in env.agents])
+            accel = (after[:, 5:] - before[:, 5:]) / policy.period
+            worst = max(worst, float(np.linalg.norm(accel - command, axis=1).max()))
+        return worst
+
+    inner_scenario = load_scenario("lmi_spiral_delay_auv5")
+    held, inner = residual(full_auv_held_torque()), residual(inner_scenario)
+    assert held > 0.02 and inner < 0.2 * held
+    held_run = run_consensus(_in_formation_auv5(full_auv_held_torque()), 80, seed=0,
+                             leader_feedforward=True)
+    inner_run = run_consensus(_in_formation_auv5(inner_scenario), 80, seed=0,
+                              leader_feedforward=True)
+    assert held_run["initial_error"] < 1e-9 and inner_run["initial_error"] < 1e-9
+    assert inner_run["final_error"] < 0.2 * held_run["final_error"]
+    assert inner_run["input_set_violations"] == 0
+
+
+def test_sampling_period_must_fit_the_env_step_and_the_leader_broadcasts():
+    fine = load_scenario("lmi_spiral_delay_auv5")
+    env = auv_marl.make_env(fine)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="not a whole multiple of the env step"):
+        LMIConsensus(sampling_period=0.52).reset(env, 0)
+    every_step = dataclasses.replace(fine, leader=dataclasses.replace(fine.leader,
+                                                                      transmit_period_steps=1))
+    env = auv_marl.make_env(every_step)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="not on the sampling grid of 10 steps"):
+        LMIConsensus().reset(env, 0)
 
 
 def test_max_z_is_the_initial_consensus_error_of_definition_2():

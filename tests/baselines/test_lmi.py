@@ -318,3 +318,25 @@ def test_theorem2_synthesis_beats_the_paper_gains_on_the_paper_problem():
     result = synthesize_gains(paper_problem(alpha1=0.003), max_iterations=15)
     assert 0.003 > paper_cap and result.certificate is not None
     assert result.certificate.feasible, result.status
+
+
+def test_slowest_mode_sets_the_one_percent_time_of_the_delay_free_loop():
+    """``reproduce_lmi.slowest_modes``: the pole it reports is the decay a simulation shows."""
+    from auv_marl.evaluation.reproduce_lmi import slowest_modes
+
+    problem = lmi.paper_problem()
+    modes = slowest_modes(problem)
+    A, A_p, A_v = problem.stacked_dynamics()
+    closed = A + A_p + A_v
+    state = np.random.default_rng(0).normal(size=closed.shape[0])
+    steps = 10600  # long enough for the slowest mode to dominate
+    norms = [np.linalg.norm(state)]
+    for _ in range(steps):
+        state = closed @ state
+        norms.append(np.linalg.norm(state))
+    # envelope: the pair oscillates with a ~295 s period, so take maxima over 600-step windows
+    early, late = max(norms[2000:2600]), max(norms[10000:10600])
+    rate = np.log(late / early) / (8000 * problem.T)
+    assert rate == pytest.approx(modes["delay_free_pole"][0], rel=0.05)
+    assert modes["one_percent_bound_s"] == pytest.approx(np.log(100) * modes["time_constant_s"])
+    assert modes["same_graph_pole"][0] < 5 * modes["delay_free_pole"][0]  # one graph: faster
