@@ -16,6 +16,11 @@ Errors (evaluation only, against the *true* leader): USV axes x, y, ψ = pose �
 first time after which |e| stays ≤ ``BAND`` (0.05 m or rad) for the rest of the run.
 Transmissions are counted on the normal-disturbance run; the SD of the control inputs is
 that of the applied (saturated, ±300) actuator inputs of that run.
+
+``trigger_ablation`` and ``disturbance_variation_events`` (and ``python -m
+auv_marl.evaluation.reproduce_drpsc``) give the transmission analysis of
+docs/baselines/drpsc.md: laws × triggers × eq. (46) variants, disturbance on/off, the
+continuous loop, and the events needed just to follow the disturbance.
 """
 
 from __future__ import annotations
@@ -218,42 +223,129 @@ def format_report(result: dict) -> str:
     return "\n".join(lines)
 
 
-ABLATION = (("drpsc", "memory", True), ("drpsc", "relative", True), ("drpsc", "memory", False),
-            ("drpsc", "relative", False), ("ftsmc", "relative", False),
-            ("ftsmc", "memory", False), ("smc", "relative", False), ("smc", "memory", False))
-"""(law, trigger, eq. 46 shaping) combinations of the transmission ablation."""
+ABLATION = (("drpsc", "memory", True, True), ("drpsc", "memory", True, False),
+            ("drpsc", "relative", True, True), ("drpsc", "memory", False, True),
+            ("drpsc", "relative", False, True), ("ftsmc", "relative", False, True),
+            ("ftsmc", "relative", True, True), ("ftsmc", "memory", False, True),
+            ("smc", "relative", False, True), ("smc", "relative", True, True),
+            ("smc", "memory", False, True))
+"""(law, trigger, eq. 46 shaping, eq. 46 Θ offsets) combinations of the transmission ablation."""
+
+STEADY_FROM_S = 20.0
+"""Start of the "steady" window of the ablation [s] (after every transient of the run)."""
 
 
-def trigger_ablation(steps: int = 5000, seed: int = 0) -> list[dict[str, Any]]:
-    """Transmission % per channel for each (law, trigger, shaping) of ``ABLATION``.
+def trigger_ablation(steps: int = 5000, seed: int = 0, scale: float = 1.0,
+                     continuous: bool = False, variants: tuple = ABLATION,
+                     gains: dict | None = None) -> list[dict[str, Any]]:
+    """Transmission % per channel for each (law, trigger, shaping, Θ) of ``variants``.
 
-    Normal disturbance; AUV channels and the USVs' mean per channel (docs/baselines/drpsc.md).
+    Per row: the AUV's channels and the USVs' mean per channel over the whole run
+    (``auv_pct``, ``usv_mean_pct``, from the trigger counters) and after ``STEADY_FROM_S``
+    (``*_steady_pct``: samples at which the held command changed).
+
+    Args:
+        steps: Samples per run.
+        seed: Episode seed.
+        scale: Disturbance factor (0 switches the disturbances off).
+        continuous: Set ξ₁ = ξ₂ = 0 (every sample transmits, a continuous loop) and also
+            report the median per-sample change of τ̄ after ``STEADY_FROM_S`` divided by the
+            median §5.1 threshold ξ₁|τ̄| + ξ₂ (``*_change_over_threshold``): below 1 the
+            command itself moves less than the threshold per sample.
+        variants: (law, trigger, shaped, Θ offsets) rows to run (default ``ABLATION``).
+        gains: ``GroupGains`` overrides applied to every row, both vehicle types (e.g.
+            ``{"upsilon": 0.3}``; sensitivity only).
+
     """
     import auv_marl.baselines.drpsc  # noqa: F401
     from auv_marl.baselines.drpsc.fast_loop import simulate
     from auv_marl.baselines.drpsc.policy import team_controller
 
     env = make_scenario_env(1.0, steps)
+    start = int(round(STEADY_FROM_S / env.spec_core.dt))
     rows = []
-    for law, trigger, shaped in ABLATION:
-        team = team_controller(env.spec_core, law, trigger, shaped)
-        (_, ctrl), _ = simulate(env, team, steps, seed=seed)
+    for law, trigger, shaped, theta in variants:
+        team = team_controller(env.spec_core, law, trigger, shaped, theta_terms=theta,
+                               gains=gains)
+        xi1 = np.concatenate([g.trigger.xi1 for g in team.groups])
+        xi2 = np.concatenate([g.trigger.xi2 for g in team.groups])
+        if continuous:
+            for g in team.groups:
+                g.trigger.xi1[:], g.trigger.xi2[:] = 0.0, 0.0
+        (_, ctrl), trace = simulate(env, team, steps, scale=scale, seed=seed)
         auv = [i for g in team.groups if g.auv
                for i in range(g.spec.start, g.spec.start + g.spec.count)]
         pct = 100.0 * np.concatenate([np.asarray(t.count) for t in ctrl.trigger]) / steps
+        change = np.abs(np.diff(trace.commands[start:], axis=0))
+        steady = 100.0 * (change > 0).mean(axis=0)
         usv = [i for i in range(pct.shape[0]) if i not in auv]
-        rows.append({"law": law, "trigger": trigger, "shaped": shaped,
-                     "auv_pct": pct[auv].mean(axis=0).tolist(),
-                     "usv_mean_pct": pct[usv].mean(axis=0).tolist()})
+        row = {"law": law, "trigger": trigger, "shaped": shaped, "theta": theta,
+               "auv_pct": pct[auv].mean(axis=0).tolist(),
+               "usv_mean_pct": pct[usv].mean(axis=0).tolist(),
+               "auv_steady_pct": steady[auv].mean(axis=0).tolist(),
+               "usv_mean_steady_pct": steady[usv].mean(axis=0).tolist()}
+        if continuous:
+            thr = xi1 * np.abs(trace.commands[start:-1]) + xi2
+            ratio = np.median(change, axis=0) / np.median(thr, axis=0)
+            row["auv_change_over_threshold"] = ratio[auv].mean(axis=0).tolist()
+            row["usv_change_over_threshold"] = ratio[usv].mean(axis=0).tolist()
+        rows.append(row)
     return rows
 
 
-if __name__ == "__main__":
-    import sys
+def disturbance_variation_events(steps: int = 35_000, scale: float = 1.0,
+                                 held: dict[str, np.ndarray] | None = None) -> dict[str, Any]:
+    """Transmissions needed only to follow the disturbance on each actuated channel.
 
-    n = int(sys.argv[1]) if len(sys.argv) > 1 else 5000
-    print(f"{'law':6}{'trigger':10}{'shaped':8}{'AUV u/q/r %':>24}{'USV x/y/psi %':>24}")
-    for r in trigger_ablation(n):
-        print(f"{r['law']:6}{r['trigger']:10}{r['shaped']!s:8}"
-              f"{' / '.join(f'{v:.1f}' for v in r['auv_pct']):>24}"
-              f"{' / '.join(f'{v:.1f}' for v in r['usv_mean_pct']):>24}")
+    Between two events |τ̄ − τ_E| < ξ₁|τ_E| + ξ₂, so a command that cancels a disturbance
+    f(t) needs at least TV(f) / (ξ₁ max|τ_E| + ξ₂) events, TV(f) = Σ_k |f(t_{k+1}) − f(t_k)|
+    the total variation over the run. Returned per group: TV(f) per channel [N, N·m] and
+    that number of events as % of ``steps``, for ``held`` = typical |τ_E| per channel
+    (default 0, i.e. the threshold ξ₂ alone is the largest possible bound).
+    """
+    import auv_marl.baselines.drpsc  # noqa: F401
+    from auv_marl.baselines.drpsc.params import AUV_GAINS, USV_GAINS
+
+    env = make_scenario_env(scale, steps)
+    t = np.arange(steps + 1) * env.spec_core.dt
+    out: dict[str, Any] = {}
+    for group in env.spec_core.groups:
+        auv = group.model.name == "auv5"
+        f = np.asarray(group.disturbance.value(t, np))[:, [0, 3, 4] if auv else [0, 1, 2]]
+        tv = np.abs(np.diff(f, axis=0)).sum(axis=0)
+        g = AUV_GAINS if auv else USV_GAINS
+        mag = np.zeros(3) if held is None else np.asarray(held[group.model.name], float)
+        events = tv / (g.xi1 * mag + g.xi2)
+        out[group.model.name] = {"channels": list(group.model.input_names),
+                                 "total_variation": tv.tolist(),
+                                 "events_pct": (100.0 * events / steps).tolist()}
+    return out
+
+
+def _main() -> None:
+    """``python -m auv_marl.evaluation.reproduce_drpsc``: the ablation tables of the docs."""
+    import argparse
+
+    parser = argparse.ArgumentParser(description=_main.__doc__)
+    parser.add_argument("--steps", type=int, default=5000)
+    parser.add_argument("--scale", type=float, default=1.0, help="disturbance factor")
+    parser.add_argument("--upsilon", type=float, help="override Υ (every law, both types)")
+    parser.add_argument("--continuous", action="store_true",
+                        help="ξ₁ = ξ₂ = 0; print per-sample change / §5.1 threshold")
+    args = parser.parse_args()
+    gains = {"upsilon": args.upsilon} if args.upsilon is not None else None
+    print(f"{args.steps} samples, disturbance x{args.scale}, gains {gains or 'of §5.1'}; "
+          f"whole run | after {STEADY_FROM_S:.0f} s")
+    keys = ("auv_pct", "usv_mean_pct", "auv_steady_pct", "usv_mean_steady_pct")
+    if args.continuous:
+        keys = ("auv_change_over_threshold", "usv_change_over_threshold")
+    print(f"{'law':6}{'trigger':10}{'shaped':8}{'theta':7}" + "".join(f"{k:>28}" for k in keys))
+    for r in trigger_ablation(args.steps, scale=args.scale, continuous=args.continuous,
+                              gains=gains):
+        cells = [" / ".join(f"{v:.3g}" for v in r[k]) for k in keys]
+        print(f"{r['law']:6}{r['trigger']:10}{r['shaped']!s:8}{r['theta']!s:7}"
+              + "".join(f"{c:>28}" for c in cells))
+
+
+if __name__ == "__main__":
+    _main()

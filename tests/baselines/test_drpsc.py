@@ -12,7 +12,7 @@ from auv_marl.baselines.drpsc.policy import team_controller
 from auv_marl.baselines.drpsc.triggers import MemoryTrigger, RelativeTrigger
 from auv_marl.baselines.policy import list_policies, make_policy
 from auv_marl.envs import core
-from auv_marl.evaluation.reproduce_drpsc import make_scenario_env
+from auv_marl.evaluation.reproduce_drpsc import disturbance_variation_events, make_scenario_env
 
 STEPS = 500  # 5 s = T_ob
 PARITY_STEPS = 100  # one compiled chunk of the fast loop (fast_loop.CHUNK)
@@ -152,6 +152,45 @@ def test_memory_term_changes_the_threshold():
     assert any(a != b for a, b in fired)
 
 
+def test_eq46_theta_offsets():
+    # Eq. (46) adds Θ₂ξ₂ + Θ₁ξ₁κ₂τ_E(t − Λ) (§5.1 constants) to the shaped command; the
+    # memoryless rule has κ₂ = 0, so only Θ₂ξ₂ remains; theta_terms=False drops both.
+    env = make_scenario_env(1.0, 10)
+    rng = np.random.default_rng(1)
+    for trigger in ("memory", "relative"):
+        with_theta = team_controller(env.spec_core, "drpsc", trigger)
+        without = team_controller(env.spec_core, "drpsc", trigger, theta_terms=False)
+        for grp, bare in zip(with_theta.groups, without.groups):
+            n = grp.spec.count
+            tau, s_eff, chi = rng.normal(0, 3, (3, n, 3))
+            trig = grp.trigger.init()._replace(
+                kappa1=rng.uniform(0.2, 0.9, (n, 3)),
+                history=rng.normal(0, 5, (grp.trigger.lag, n, 3)))
+            offset = grp.command(tau, s_eff, chi, trig, np) - bare.command(tau, s_eff, chi,
+                                                                            trig, np)
+            g = grp.gains
+            kappa2 = (1.0 - trig.kappa1) if trigger == "memory" else 0.0
+            expected = g.theta2 * g.xi2 + g.theta1 * g.xi1 * kappa2 * trig.history[0]
+            np.testing.assert_allclose(offset, expected, rtol=1e-12, atol=1e-15)
+            assert np.abs(offset).max() > 0
+
+
+def test_disturbance_variation_events():
+    # The bound of docs/baselines/drpsc.md: TV of the paper's f_u = 2 sin(0.8t) cos(0.2t)
+    # on tau_u, none on tau_q, tau_r; events = TV / (xi_1 |tau_E| + xi_2).
+    steps = 3000
+    out = disturbance_variation_events(steps, held={"auv5": [8.0, 0.0, 0.0],
+                                                    "usv3": [0.0, 0.0, 0.0]})
+    t = np.arange(steps + 1) * 0.01
+    tv = np.abs(np.diff(2.0 * np.sin(0.8 * t) * np.cos(0.2 * t))).sum()
+    auv = out["auv5"]
+    assert auv["channels"] == ["tau_u", "tau_q", "tau_r"]
+    np.testing.assert_allclose(auv["total_variation"], [tv, 0.0, 0.0], rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(auv["events_pct"][0], 100 * tv / (0.005 * 8.0 + 0.0002) / steps)
+    tv_x = np.abs(np.diff(2.0 * np.sin(0.1 * t))).sum()
+    np.testing.assert_allclose(out["usv3"]["total_variation"][0], tv_x, rtol=1e-9)
+
+
 def test_rejects_unsupported_scenario():
     env = auv_marl.make_env("training_small")
     env.reset(seed=0)
@@ -196,8 +235,9 @@ def test_table_usv_rmse_grows_less(table):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="not reproduced: DRPSC's AUV channels transmit > 10 % "
-                   "and its USV tau_x/tau_y more than the comparators (docs/baselines/drpsc.md)")
+@pytest.mark.xfail(strict=True, reason="not reproduced: following f_u alone needs >= 17 % on "
+                   "AUV tau_u with the paper's xi_1, xi_2, and the comparators' USV tau_x/tau_y "
+                   "are far less active than the paper's (docs/baselines/drpsc.md)")
 def test_table_transmissions_paper_claim(table):
     pct = table["transmission_pct"]
     for agent, chans in pct["drpsc"].items():

@@ -14,18 +14,19 @@ One step (Algorithm 1 of Liu et al. 2025):
 2. Tracking errors (eq. 28 USV; eq. 29–31 AUV LOS errors) against χ̂_L + β (``vehicles``).
 3. Sliding surface and reaching law (``laws``): DRPSC eq. (35)/(45), FTSMC or SMC.
 4. Control on the *nominal* model (eq. 45) plus the PTADS compensation k_c χ_c (eq. 38).
-5. Trigger shaping (DRPSC only, eq. 46): τ̄ = −(1 + ξ₁κ₁) τ tanh(s_effᵀ τ / l), s_eff = Dᵀ s
-   the sliding variable seen in the input directions; a scalar inner product for the USV
-   (printed s_skᵀ τ_sk), per channel for the AUV (printed s_A A_λ τ_λ); the printed (46)
-   lost its minus sign (without it sᵀDτ̄ ≥ 0 and the loop diverges); the Θ terms of (46) are
-   the bounded time-varying factors of the proof of Theorem 3, not part of the implemented
-   law.
+5. Trigger shaping (DRPSC only, eq. 46): τ̄ = −(1 + ξ₁κ₁) τ tanh(s_effᵀ τ / l)
+   + Θ₂ξ₂ + Θ₁ξ₁κ₂ τ_E(t − Λ), s_eff = Dᵀ s the sliding variable seen in the input
+   directions; a scalar inner product for the USV (printed s_skᵀ τ_sk), per channel for the
+   AUV (printed s_A A_λ τ_λ); the printed (46) lost its leading minus sign (without it
+   sᵀDτ̄ ≥ 0 and the loop diverges). Θ₁, Θ₂ are the constants printed in §5.1
+   (``theta_terms=False``: the earlier reading without the two offsets).
 6. Event trigger on each controller → actuator channel (``triggers``): METM (eq. 47) or the
    memoryless relative rule; the actuator holds τ_E (zero-order hold).
 """
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -83,18 +84,20 @@ class ControllerState(NamedTuple):
 class _Group:
     """Constants of one vehicle type (law, map, PTADS gains, trigger)."""
 
-    def __init__(self, group: Any, law: str, trigger: str, shaped: bool, dt: float) -> None:
+    def __init__(self, group: Any, law: str, trigger: str, shaped: bool, dt: float,
+                 theta_terms: bool = True, gains: dict | None = None) -> None:
         self.spec = group
         self.rows = slice(group.start, group.start + group.count)
         self.auv = group.model.name == "auv5"
-        self.gains = g = AUV_GAINS if self.auv else USV_GAINS
+        g = AUV_GAINS if self.auv else USV_GAINS
+        self.gains = g = dataclasses.replace(g, **gains) if gains else g
         self.law = make_law(law, g, coupled=not self.auv, eta=0.05 if self.auv else 1.0)
         self.map = AUVMap(group.params_nominal, CARROT_M) if self.auv else USVMap(
             group.params_nominal)
         shape = (group.count, 3)
         self.trigger = EventTrigger(g.xi1, g.xi2, shape, dt, memory=trigger == "memory",
                                     xi3=g.xi3, xi4=g.xi4, memory_s=MEMORY_S)
-        self.shaped = shaped
+        self.shaped, self.theta_terms = shaped, theta_terms
         self.limit = np.asarray(group.input_limit, float)
         self.iota2 = g.arr("iota2")
         self.dt = dt
@@ -112,17 +115,25 @@ class _Group:
         rate = rate + xp.where(big, -coupling / xp.maximum(norm2, 1e-12) * chi - excess, 0.0)
         return chi + self.dt * rate
 
-    def command(self, tau: Any, s_eff: Any, chi: Any, kappa1: Any, xp: Any) -> Any:
-        """τ̄: τ + k_c χ_c, then the METM shaping of eq. (46) when ``shaped``."""
-        tau = tau + self.gains.kc * chi
+    def command(self, tau: Any, s_eff: Any, chi: Any, trig: Any, xp: Any) -> Any:
+        """τ̄: τ + k_c χ_c, then the METM shaping of eq. (46) when ``shaped``.
+
+        ``trig`` is the channel's ``TriggerState`` (κ₁, κ₂ and τ_E(t − Λ) of the last step).
+        """
+        g = self.gains
+        tau = tau + g.kc * chi
         if not self.shaped:
             return tau
-        factor = 1.0 + self.gains.xi1 * kappa1
+        factor = 1.0 + g.xi1 * trig.kappa1
         if self.auv:  # per channel: s_A A_λ τ_λ, λ = u, q, r
-            return -factor * tau * xp.tanh(s_eff * tau / self.gains.l)
-        # USV: the scalar s_skᵀ τ_sk of the printed eq. (46), with s seen in the input
-        # directions (s_eff = (R_b M⁻¹)ᵀ s, so s_effᵀ τ = sᵀ R_b M⁻¹ τ)
-        return -factor * tau * xp.tanh(xp.sum(s_eff * tau, axis=1, keepdims=True) / self.gains.l)
+            out = -factor * tau * xp.tanh(s_eff * tau / g.l)
+        else:  # USV: the scalar s_skᵀ τ_sk of the printed eq. (46), s in the input
+            # directions (s_eff = (R_b M⁻¹)ᵀ s, so s_effᵀ τ = sᵀ R_b M⁻¹ τ)
+            out = -factor * tau * xp.tanh(xp.sum(s_eff * tau, axis=1, keepdims=True) / g.l)
+        if not self.theta_terms:
+            return out
+        kappa2, old = self.trigger.memory_term(trig, xp)
+        return out + g.theta2 * g.xi2 + g.theta1 * g.xi1 * kappa2 * old
 
     def control(self, x: Any, est: Any, acc: Any, offsets: Any, offset_rates: Any, xp: Any):
         """(τ, s_eff, e) of this group from its states (n, d) and leader estimates (n, 8)."""
@@ -152,19 +163,24 @@ class TeamController:
         law: ``"drpsc"``, ``"ftsmc"`` or ``"smc"``.
         trigger: ``"memory"`` (METM) or ``"relative"``.
         shaped: Apply the eq. (46) command shaping.
+        theta_terms: Include eq. (46)'s offsets Θ₂ξ₂ + Θ₁ξ₁κ₂τ_E(t − Λ) in the shaping.
+        gains: Overrides of ``GroupGains`` fields for both vehicle types and every law
+            (sensitivity studies only; default: the §5.1 values).
         initial_estimates: (N, 8) PTSO χ̂(0), or None (first leader message).
         ptso: PTSO parameters (``params.PTSO`` keys).
 
     """
 
     def __init__(self, spec: Any, law: str, trigger: str, shaped: bool,
-                 initial_estimates: np.ndarray | None = None, ptso: dict | None = None) -> None:
+                 initial_estimates: np.ndarray | None = None, ptso: dict | None = None,
+                 theta_terms: bool = True, gains: dict | None = None) -> None:
         if law not in LAWS:
             raise ValueError(f"law: expected one of {LAWS}, got {law!r}")
         if trigger not in TRIGGERS:
             raise ValueError(f"trigger: expected one of {TRIGGERS}, got {trigger!r}")
         self.spec, self.dt = spec, spec.dt
-        self.groups = [_Group(g, law, trigger, shaped, spec.dt) for g in spec.groups]
+        self.groups = [_Group(g, law, trigger, shaped, spec.dt, theta_terms, gains)
+                       for g in spec.groups]
         self.observer = LeaderObserver(spec, initial=initial_estimates, **{**PTSO, **(ptso or {})})
 
     def init(self, first_leader: np.ndarray) -> ControllerState:
@@ -201,7 +217,7 @@ class TeamController:
         for grp, x, chi, trig in zip(self.groups, xs, state.chi_c, state.trigger):
             r = grp.rows
             tau, s_eff, e = grp.control(x, est[r], acc[r], offsets[r], offset_rates[r], xp)
-            command = grp.command(tau, s_eff, chi, trig.kappa1, xp)
+            command = grp.command(tau, s_eff, chi, trig, xp)
             limit = xp.asarray(grp.limit)
             chis.append(grp.ptads(chi, s_eff, command - xp.clip(command, -limit, limit), xp))
             trig, _ = grp.trigger.update(trig, step, command, xp)

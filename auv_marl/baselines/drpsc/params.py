@@ -31,6 +31,8 @@ class GroupGains:
         xi2: ξ₂ absolute threshold (eq. 47).
         xi3: ξ₃ memory weight (eq. 47).
         xi4: ξ₄ memory decay (eq. 47).
+        theta1: Θ₁, weight of the memory offset Θ₁ξ₁κ₂τ_E(t − Λ) of eq. (46).
+        theta2: Θ₂, weight of the constant offset Θ₂ξ₂ of eq. (46).
         chi_c0: χ_c(0), PTADS initial state (paper: 0.1).
 
     """
@@ -50,6 +52,8 @@ class GroupGains:
     xi2: float
     xi3: float
     xi4: float
+    theta1: float
+    theta2: float
     chi_c0: float = 0.1
 
     def arr(self, name: str) -> np.ndarray:
@@ -60,13 +64,14 @@ class GroupGains:
 USV_GAINS = GroupGains(
     k=0.5, k1=0.001, kc=0.001, iota1=0.01, iota2=0.005, t_s=25.0, t_c=25.0, sigma=0.001,
     upsilon=0.1, epsilon=2.0, l=0.15, xi1=0.1, xi2=0.04, xi3=1.0, xi4=0.06,
+    theta1=0.05, theta2=0.05,
 )
-"""§5.1 values for the USVs."""
+"""§5.1 values for the USVs (Θ₂ is printed as a second "Θ₁,sk = 0.05")."""
 
 AUV_GAINS = GroupGains(
     k=0.01, k1=(0.01, 0.1, 0.1), kc=0.01, iota1=0.01, iota2=(0.17, 0.1, 0.005), t_s=25.0,
     t_c=25.0, sigma=0.2, upsilon=0.1, epsilon=0.2, l=0.1, xi1=0.005, xi2=0.0002, xi3=0.2,
-    xi4=0.05,
+    xi4=0.05, theta1=0.01, theta2=0.1,
 )
 """§5.1 values for the AUV."""
 

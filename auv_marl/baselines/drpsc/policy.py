@@ -50,13 +50,13 @@ def check_scenario(spec: Any, name: str) -> None:
 
 
 def team_controller(spec: Any, law: str, trigger: str, shaped: bool | None = None,
-                    paper_initial_estimates: bool = True,
-                    ptso: dict | None = None) -> TeamController:
+                    paper_initial_estimates: bool = True, ptso: dict | None = None,
+                    theta_terms: bool = True, gains: dict | None = None) -> TeamController:
     """The :class:`TeamController` the policy of these settings runs on ``spec``."""
     shaped = (law == "drpsc") if shaped is None else shaped
     initial = (PAPER_INITIAL_ESTIMATES if paper_initial_estimates and spec.n_followers == 5
                else None)
-    return TeamController(spec, law, trigger, shaped, initial, ptso)
+    return TeamController(spec, law, trigger, shaped, initial, ptso, theta_terms, gains)
 
 
 _JIT_CACHE: dict[int, Any] = {}
@@ -93,6 +93,7 @@ class SlidingModeFormation:
             otherwise every estimate starts at the first leader message).
         broadcast_state: Also broadcast the own state on the env channel every step.
         ptso: Overrides of the PTSO parameters (``params.PTSO``).
+        theta_terms: Include the Θ offsets of eq. (46) in the shaping (§5.1 values).
         backend: ``"jax"`` (jitted float64 step) or ``"numpy"`` (reference).
         name: Policy name.
 
@@ -102,7 +103,8 @@ class SlidingModeFormation:
 
     def __init__(self, law: str = "drpsc", trigger: str = "memory", shaped: bool | None = None,
                  paper_initial_estimates: bool = True, broadcast_state: bool = False,
-                 ptso: dict | None = None, backend: str = "jax", name: str | None = None) -> None:
+                 ptso: dict | None = None, theta_terms: bool = True, backend: str = "jax",
+                 name: str | None = None) -> None:
         if law not in LAWS:
             raise ValueError(f"law: expected one of {LAWS}, got {law!r}")
         if trigger not in TRIGGERS:
@@ -113,7 +115,7 @@ class SlidingModeFormation:
         self.shaped = shaped
         self.paper_initial = paper_initial_estimates
         self.broadcast_state = broadcast_state
-        self.ptso = ptso
+        self.ptso, self.theta_terms = ptso, theta_terms
         if name is not None:
             self.name = name
         self.controller: TeamController | None = None
@@ -127,7 +129,8 @@ class SlidingModeFormation:
         check_scenario(spec, self.name)
         if self.controller is None or self._spec is not spec:  # same env: keep the compile
             self.controller = team_controller(spec, self.law, self.trigger_kind, self.shaped,
-                                              self.paper_initial, self.ptso)
+                                              self.paper_initial, self.ptso,
+                                              self.theta_terms)
         self._spec, self._dt = spec, spec.dt
         self._size = action_size(env)
         self._rng = np.random.default_rng(None if seed is None else seed + SEED_OFFSET)

@@ -92,6 +92,12 @@ class EventTrigger:
         kappa1 = 1.0 - kappa2
         return self.xi1 * (kappa1 * xp.abs(state.held) + kappa2 * xp.abs(old)) + self.xi2, kappa1
 
+    def memory_term(self, state: TriggerState, xp: Any = np) -> tuple[Any, Any]:
+        """(κ₂, τ_E(t − Λ)) of the last threshold; (0, 0) for the memoryless rule."""
+        if not self.memory:
+            return xp.zeros_like(state.held), xp.zeros_like(state.held)
+        return 1.0 - state.kappa1, state.history[0]
+
     def update(self, state: TriggerState, step: Any, command: Any,
                xp: Any = np) -> tuple[TriggerState, Any]:
         """Offer τ̄(t) (n, m); returns (new state, (n, m) bool mask of channels that fired)."""

@@ -15,6 +15,9 @@ integrator: {method: rk4, substeps: 1}
 leader:
   kind: virtual
   reference: {type: drpsc_circle}
+# Initial states are not §5.1's printed ones (AUV [7.21, 0.85, 10, π/10, π/8, 0...], USVs
+# (6.2, 1.2, π/64) ... with surge 1 m/s; signs lost): see docs/scenarios/drpsc_auv_usv.md.
+# Every table in docs/baselines/drpsc.md is measured with the values below.
 team:
   - model: auv5
     preset: drpsc
