@@ -1,8 +1,11 @@
 """A trained trigger as a Policy, and the small trigger policy shipped with the package.
 
 :class:`LearnedTrigger` wraps a base controller (default ``formation_pd``) and asks a trained
-SB3 PPO model, from each agent's own observation only, whether to broadcast this step — the
+PPO policy, from each agent's own observation only, whether to broadcast this step — the
 learned counterpart of :class:`~auv_marl.baselines.broadcast_triggers.TriggeredPolicy`.
+Either engine's output is accepted: an SB3 model (``.zip``, ``auv-marl train``) or an RLlib
+checkpoint directory (``auv-marl train --engine rllib``: ``final``, ``checkpoints/iter_<n>``,
+or the shared RLModule's own directory inside one; needs the ``distributed`` extra).
 """
 
 from __future__ import annotations
@@ -17,13 +20,82 @@ from auv_marl.baselines.policy import make_policy, register_policy
 BUNDLED_TRIGGER = Path(__file__).resolve().parent / "models" / "trigger_training_small.zip"
 """A small trigger policy trained on ``training_small`` with ``trigger_training_small.yaml``."""
 
+RLLIB_MODULE_DIR = Path("learner_group") / "learner" / "rl_module"
+"""Where an RLlib algorithm checkpoint keeps its RLModules (one directory per module id)."""
+
+
+class _SB3Trigger:
+    """P(transmit) from an SB3 PPO model file."""
+
+    def __init__(self, path: Path) -> None:
+        from stable_baselines3 import PPO
+
+        self.model = PPO.load(path, device="cpu")
+        self.observation_shape = self.model.observation_space.shape
+        self.action_space = self.model.action_space
+
+    def transmit_probability(self, observations: np.ndarray) -> np.ndarray:
+        import torch
+
+        with torch.no_grad():
+            tensor = torch.as_tensor(observations, dtype=torch.float32)
+            distribution = self.model.policy.get_distribution(tensor).distribution
+            return distribution.probs[:, 1].numpy().astype(float)
+
+
+class _RLlibTrigger:
+    """P(transmit) from the shared RLModule of an RLlib checkpoint directory."""
+
+    def __init__(self, path: Path) -> None:
+        from auv_marl.training.ray_cluster import require
+        from auv_marl.training.rllib_engine import SHARED_POLICY
+
+        require("ray.rllib")
+        from ray.rllib.core.rl_module.rl_module import RLModule
+
+        module_dir = path
+        if (path / RLLIB_MODULE_DIR / SHARED_POLICY).is_dir():
+            module_dir = path / RLLIB_MODULE_DIR / SHARED_POLICY
+        elif not (path / "module_state.pkl").exists():
+            raise ValueError(
+                f"learned trigger: {str(path)!r} is neither an RLlib algorithm checkpoint "
+                f"(no {RLLIB_MODULE_DIR / SHARED_POLICY}) nor an RLModule directory "
+                "(no module_state.pkl)")
+        self.module = RLModule.from_checkpoint(str(module_dir))
+        self.observation_shape = self.module.observation_space.shape
+        self.action_space = self.module.action_space
+
+    def transmit_probability(self, observations: np.ndarray) -> np.ndarray:
+        import torch
+
+        with torch.no_grad():
+            tensor = torch.as_tensor(observations, dtype=torch.float32)
+            logits = self.module.forward_inference({"obs": tensor})["action_dist_inputs"]
+            return torch.softmax(logits, dim=-1)[:, 1].numpy().astype(float)
+
+
+def load_trigger_model(path: Path) -> Any:
+    """The trained trigger at ``path``: an SB3 ``.zip`` file or an RLlib checkpoint directory.
+
+    Raises ValueError when ``path`` does not exist or its policy does not choose between two
+    actions (a control-mode model is not a trigger).
+    """
+    if not path.exists():
+        raise ValueError(f"learned trigger: model file {str(path)!r} does not exist")
+    model = _RLlibTrigger(path) if path.is_dir() else _SB3Trigger(path)
+    if getattr(model.action_space, "n", None) != 2:
+        raise ValueError(f"learned trigger {str(path)!r}: expected a Discrete(2) trigger "
+                         f"policy, got action space {model.action_space}")
+    return model
+
 
 @register_policy("learned")
 class LearnedTrigger:
     """Broadcast decisions from a trained PPO model over a scripted base controller.
 
     Args:
-        path: The SB3 model (.zip); default the bundled ``training_small`` trigger.
+        path: An SB3 model (``.zip``) or an RLlib checkpoint directory; default the bundled
+            ``training_small`` trigger.
         base: Base controller name or Policy (its control is used, its transmit replaced).
         deterministic: Use the policy's most likely action instead of sampling. PPO trains a
             stochastic policy; the trained triggers are evaluated as such by default, with
@@ -34,18 +106,14 @@ class LearnedTrigger:
 
     def __init__(self, path: str | Path | None = None, base: Any = "formation_pd",
                  deterministic: bool = False) -> None:
-        from stable_baselines3 import PPO
-
         self.path = Path(path) if path is not None else BUNDLED_TRIGGER
-        if not self.path.exists():
-            raise ValueError(f"learned trigger: model file {str(self.path)!r} does not exist")
-        self.model = PPO.load(self.path, device="cpu")
+        self.model = load_trigger_model(self.path)
         self.base = make_policy(base) if isinstance(base, str) else base
         self.deterministic = deterministic
 
     def reset(self, env: Any, seed: int | None) -> None:
         """Check the observation size matches the model, and reset the base controller."""
-        expected = self.model.observation_space.shape
+        expected = self.model.observation_shape
         got = env.observation_space(env.possible_agents[0]).shape
         if expected != got:
             raise ValueError(
@@ -75,12 +143,7 @@ class LearnedTrigger:
 
     def transmit_probability(self, observations: np.ndarray) -> np.ndarray:
         """P(transmit) of the trained policy for a batch of observations (n, obs_dim)."""
-        import torch
-
-        with torch.no_grad():
-            tensor = torch.as_tensor(observations, dtype=torch.float32)
-            distribution = self.model.policy.get_distribution(tensor).distribution
-            return distribution.probs[:, 1].numpy().astype(float)
+        return self.model.transmit_probability(observations)
 
     def stats(self) -> dict[str, Any]:
         """Broadcasts requested by the model."""

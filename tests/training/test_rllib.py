@@ -2,6 +2,7 @@
 
 import csv
 import dataclasses
+import json
 import sys
 
 import pytest
@@ -60,6 +61,7 @@ def test_rllib_one_iteration_checkpoint_resume_and_cli(tmp_path, capsys):
         with open(log_dir / "rllib" / "progress.csv", encoding="utf-8") as handle:
             rows = list(csv.DictReader(handle))
         assert len(rows) == 2 and int(rows[1]["agent_steps"]) >= 300
+        _check_learned_trigger_reads_the_checkpoint(final, capsys)
         assert int(rows[0]["agent_steps"]) == 3 * int(rows[0]["env_steps"]), "3 agents per env step"
 
         config = dataclasses.replace(
@@ -74,3 +76,32 @@ def test_rllib_one_iteration_checkpoint_resume_and_cli(tmp_path, capsys):
         assert [int(r["iteration"]) for r in rows] == [1, 2, 3], "the resumed run continues"
     finally:
         ray.shutdown()
+
+
+def _check_learned_trigger_reads_the_checkpoint(final, capsys):
+    """The trained RLlib policy drives ``learned`` and ``auv-marl evaluate`` like an SB3 one."""
+    import numpy as np
+    import torch
+    from ray.rllib.core.rl_module.rl_module import RLModule
+
+    import auv_marl
+    from auv_marl.cli import main, run_episode
+    from auv_marl.training.learned import RLLIB_MODULE_DIR, LearnedTrigger
+
+    module = RLModule.from_checkpoint(str(final / RLLIB_MODULE_DIR / "shared"))
+    env = auv_marl.make_env("training_small", max_steps=12)
+    observations, _ = env.reset(seed=4)
+    batch = np.stack([observations[a] for a in env.agents])
+    with torch.no_grad():
+        logits = module.forward_inference({"obs": torch.as_tensor(batch)})["action_dist_inputs"]
+    expected = torch.softmax(logits, dim=-1)[:, 1].numpy()
+    for path in (final, final / RLLIB_MODULE_DIR / "shared"):
+        policy = LearnedTrigger(path, deterministic=True)
+        np.testing.assert_allclose(policy.transmit_probability(batch), expected, rtol=1e-6)
+    metrics = run_episode(env, LearnedTrigger(final), seed=4)
+    assert metrics["transmissions"] == metrics["policy_stats"]["trigger_transmissions"]
+    capsys.readouterr()
+    assert main(["evaluate", "training_small", "--policies", f"learned:{final},always",
+                 "--episodes", "2", "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert set(report["triggers"]) == {f"learned:{final}", "always"}

@@ -77,13 +77,18 @@ def test_ppo_learned_control_baseline_trains_continuous_actions(tmp_path):
                                log_dir=str(tmp_path), overrides={"max_steps": 20},
                                ppo=PPOConfig(n_steps=16, batch_size=32, n_epochs=1))
     assert config.action_mode == "control"
-    model = PPO.load(train(config, progress=False))
+    final = train(config, progress=False)
+    model = PPO.load(final)
     assert model.num_timesteps == 96  # one rollout: 2 copies x 3 agents x 16 steps
     assert model.action_space.shape == (5,), "4 kinematic inputs + transmit decision"
     env = auv_marl.make_env("training_small", max_steps=5)
     obs, _ = env.reset(seed=2)
     action, _ = model.predict(obs["auv_1"], deterministic=True)
     assert env.action_space("auv_1").contains(np.clip(action, -1, 1).astype(np.float32))
+    from auv_marl.training.learned import LearnedTrigger
+
+    with pytest.raises(ValueError, match=r"expected a Discrete\(2\) trigger policy, got .*Box"):
+        LearnedTrigger(final)
 
 
 def test_supersuit_route_steps_formation_env():
@@ -124,6 +129,17 @@ def test_learned_trigger_policy_runs_in_formation_env(tmp_path):
     assert metrics["transmissions"] == metrics["policy_stats"]["trigger_transmissions"]
     with pytest.raises(ValueError, match="does not exist"):
         LearnedTrigger(tmp_path / "missing.zip")
+
+
+def test_a_directory_is_read_as_an_rllib_checkpoint_and_needs_the_extra(tmp_path, monkeypatch):
+    import sys
+
+    from auv_marl.training.learned import LearnedTrigger
+
+    monkeypatch.setitem(sys.modules, "ray", None)  # import ray → ImportError
+    monkeypatch.setitem(sys.modules, "ray.rllib", None)
+    with pytest.raises(ImportError, match=r"auv_marl\[distributed\]"):
+        LearnedTrigger(tmp_path)
 
 
 def test_bundled_trigger_saves_messages_without_losing_the_formation():
