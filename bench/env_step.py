@@ -4,7 +4,10 @@ Prints (median of REPEATS timed windows each):
   1. single-env steps/s of FormationEnv (numpy and jax backends) on training_small and
      stress_hetero_16, next to mpe2 simple_spread (N = 3), all with the same random-action loop
      (``action_space(agent).sample()`` for every agent, then ``step``; reset when done);
-  2. batched JAX agent-steps/s of BatchedFormationEnv at N_ENVS envs next to a dynamics-only
+  2. numpy env steps/s of the EMPC scenarios (empc_obstacles, empc_obstacle_free) in the loop a
+     scripted controller runs: ``local_views()``, the ``formation_pd`` policy, ``step``
+     (env time only: the policy's own time is left out);
+  3. batched JAX agent-steps/s of BatchedFormationEnv at N_ENVS envs next to a dynamics-only
      jitted RK4 loop of the same vehicles (same count, same dt), i.e. the cost of the physics
      alone.
 
@@ -32,6 +35,35 @@ def random_action_loop(env, seconds: float) -> float:
         env.step({a: env.action_space(a).sample() for a in env.agents})
         steps += 1
     return steps / (time.perf_counter() - start)
+
+
+def policy_loop(env, policy, seconds: float) -> float:
+    """Env steps per second of env time (``local_views`` + ``step``) under a scripted policy."""
+    env_time, steps, start = 0.0, 0, time.perf_counter()
+    while time.perf_counter() - start < seconds:
+        if not env.agents:
+            env.reset(seed=0)
+            policy.reset(env, 0)
+        t0 = time.perf_counter()
+        views = env.local_views()
+        t1 = time.perf_counter()
+        actions = policy.act(views)
+        t2 = time.perf_counter()
+        env.step(actions)
+        env_time += (t1 - t0) + (time.perf_counter() - t2)
+        steps += 1
+    return steps / env_time
+
+
+def median_policy_rate(scenario: str, seconds: float, repeats: int) -> float:
+    import auv_marl
+    from auv_marl.baselines.policy import make_policy
+
+    env, policy = auv_marl.make_env(scenario), make_policy("formation_pd")
+    env.reset(seed=0)
+    policy.reset(env, 0)
+    policy_loop(env, policy, 0.2)
+    return statistics.median(policy_loop(env, policy, seconds) for _ in range(repeats))
 
 
 def median_rate(make, seconds: float, repeats: int) -> float:
@@ -130,6 +162,12 @@ def main() -> None:
                 f"FormationEnv {scenario:18s} {backend:5s}   {rate:10.0f} env-steps/s"
                 f"   {rate / mpe:5.2f}x mpe2"
             )
+    for scenario in ("empc_obstacles", "empc_obstacle_free"):
+        rate = median_policy_rate(scenario, args.seconds, args.repeats)
+        print(
+            f"FormationEnv {scenario:18s} numpy   {rate:10.0f} env-steps/s"
+            f"   {rate / mpe:5.2f}x mpe2  (formation_pd: local_views + step)"
+        )
     env_rate, physics_rate = batched_rates(args.n_envs, args.seconds, args.repeats)
     print(f"BatchedFormationEnv training_small x{args.n_envs}  {env_rate:12.0f} agent-steps/s")
     print(f"dynamics-only jitted RK4, same vehicles    {physics_rate:12.0f} vehicle-steps/s")

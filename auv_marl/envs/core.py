@@ -23,6 +23,7 @@ Timing of one step ``k → k + 1`` (dt seconds):
 
 from __future__ import annotations
 
+import functools
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -31,6 +32,7 @@ from auv_marl.comm import ChannelNoise, channel_step
 from auv_marl.dynamics import integrate
 from auv_marl.dynamics.base import stack_last
 from auv_marl.envs.build import MODEL_ORDER, CoreSpec
+from auv_marl.world.obstacles import select_nearest
 
 MESSAGE_DIM = 10  # [x, y, z, θ, ψ, ẋ, ẏ, ż, θ̇, ψ̇]
 NEIGHBOR_FEATURES = 8  # rel. position (3), its world velocity in my frame (3), age, valid
@@ -74,11 +76,9 @@ def _wrap(angle, xp):
     return xp.arctan2(xp.sin(angle), xp.cos(angle))
 
 
-def _column(array, index, xp):
-    """Column ``index`` of a (n, d) array, or zeros when index is None."""
-    if index is None:
-        return xp.zeros(array.shape[:-1], dtype=array.dtype)
-    return array[..., index]
+def _rows(vector, count, xp):
+    """(count, d) array whose rows are the (d,) ``vector`` (values exact, signed zeros kept)."""
+    return xp.ones((count, 1)) * vector
 
 
 def group_messages(spec: CoreSpec, state: CoreState, xp) -> Any:
@@ -87,22 +87,23 @@ def group_messages(spec: CoreSpec, state: CoreState, xp) -> Any:
     for group, x, applied in zip(spec.groups, state.groups, state.applied):
         model = group.model
         zero_dist = xp.zeros((group.count, model.disturbance_dim), dtype=x.dtype)
-        current = xp.broadcast_to(state.current, (group.count, 3))
+        current = _rows(state.current, group.count, xp)
         eta_dot = model.derivative(x, applied, zero_dist, current, group.params_nominal, xp)
+        # One gather from [x, ẋ, 0]: the zero column stands for components the model lacks.
+        width, zero_column = x.shape[-1], x.shape[-1] + eta_dot.shape[-1]
         layout = group.pose5_index
-        pose = [_column(x, j, xp) for j in layout]
-        rate = [_column(eta_dot, j, xp) for j in layout]
-        rows.append(stack_last(pose + rate, xp))
+        index = [zero_column if j is None else j for j in layout]
+        index += [zero_column if j is None else width + j for j in layout]
+        zero = xp.zeros((group.count, 1), dtype=x.dtype)
+        rows.append(xp.concatenate([x, eta_dot, zero], axis=-1)[:, index])
     return xp.concatenate(rows, axis=0)
 
 
 def leader_message(state: CoreState, xp) -> Any:
     """(10,) leader message from the leader state."""
     lead = state.leader
-    zero = xp.zeros((), dtype=lead.dtype)
-    return xp.stack(
-        [lead[0], lead[1], lead[2], zero, lead[3], lead[4], lead[5], lead[6], zero, lead[7]]
-    )
+    zero = xp.zeros((1,), dtype=lead.dtype)
+    return xp.concatenate([lead[:3], zero, lead[3:7], zero, lead[7:]])
 
 
 def positions(spec: CoreSpec, state: CoreState, xp) -> Any:
@@ -131,8 +132,8 @@ def body_velocities(spec: CoreSpec, state: CoreState, xp) -> Any:
 
 def leader_step(spec: CoreSpec, leader, t_next, xp):
     """Advance the leader to ``t_next``; returns the new (8,) leader state."""
-    ref = spec.reference.sample(t_next, xp)
     if spec.leader_kind == "virtual":
+        ref = spec.reference.sample(t_next, xp)
         return xp.concatenate(
             [
                 ref.position,
@@ -146,15 +147,13 @@ def leader_step(spec: CoreSpec, leader, t_next, xp):
     pos, psi = leader[:3], leader[3]
     world_cmd = ref_now.velocity + lead.gain * (ref_now.position - pos)
     c, s = xp.cos(psi), xp.sin(psi)
-    body = xp.stack(
-        [c * world_cmd[0] + s * world_cmd[1], -s * world_cmd[0] + c * world_cmd[1], world_cmd[2]]
+    body = stack_last(
+        [c * world_cmd[0] + s * world_cmd[1], -s * world_cmd[0] + c * world_cmd[1], world_cmd[2]],
+        xp,
     )
-    body = xp.clip(body, -lead.max_speed, lead.max_speed)
-    yaw_rate = xp.clip(
-        ref_now.yaw_rate + lead.gain * _wrap(ref_now.heading - psi, xp),
-        -lead.max_yaw_rate,
-        lead.max_yaw_rate,
-    )
+    body = xp.minimum(xp.maximum(body, -lead.max_speed), lead.max_speed)  # clip
+    yaw_rate = ref_now.yaw_rate + lead.gain * _wrap(ref_now.heading - psi, xp)
+    yaw_rate = xp.minimum(xp.maximum(yaw_rate, -lead.max_yaw_rate), lead.max_yaw_rate)
     tau = xp.reshape(xp.concatenate([body, xp.reshape(yaw_rate, (1,))]), (1, 4))
     model = spec.leader_model
     zeros = xp.zeros((1, 4), dtype=tau.dtype)
@@ -199,14 +198,12 @@ def transition(
     new_groups, new_applied = [], []
     for group, x, p, u in zip(spec.groups, state.groups, params, controls):
         limit = xp.asarray(group.input_limit)
-        applied = xp.clip(u, -limit, limit)
+        applied = xp.minimum(xp.maximum(u, -limit), limit)  # clip, in fewer numpy calls
         if group.disturbance is None:
             dist = xp.zeros((group.count, group.model.disturbance_dim), dtype=x.dtype)
         else:
-            dist = xp.broadcast_to(
-                group.disturbance.value(t, xp), (group.count, group.model.disturbance_dim)
-            )
-        current = xp.broadcast_to(state.current, (group.count, 3))
+            dist = _rows(group.disturbance.value(t, xp), group.count, xp)
+        current = _rows(state.current, group.count, xp)
         new_x = integrate(
             group.model.derivative,
             x,
@@ -249,12 +246,9 @@ def transition(
     return moved._replace(channels=channels)
 
 
-def _rotate_to_body(vectors, psi, xp, cos_sin=None):
-    """Rotate world vectors (N, ..., 3) into each agent's yaw frame; psi is (N,).
-
-    ``cos_sin`` may pass precomputed ``(cos ψ, sin ψ)``.
-    """
-    c, s = (xp.cos(psi), xp.sin(psi)) if cos_sin is None else cos_sin
+def _rotate_to_body(vectors, psi, xp):
+    """Rotate world vectors (N, ..., 3) into each agent's yaw frame; psi is (N,)."""
+    c, s = xp.cos(psi), xp.sin(psi)
     extra = vectors.ndim - 2
     if extra:
         c = xp.reshape(c, (-1,) + (1,) * extra)
@@ -271,7 +265,7 @@ def base_offsets(spec: CoreSpec, t, xp):
 
 
 def formation_offsets(spec: CoreSpec, t, leader_headings, xp, base=None):
-    """(N, 3) world-frame formation offsets δ_i(t) for the given (N,) leader headings.
+    """(N, 3) world-frame formation offsets δ_i(t) for the given (N,) (or one) leader headings.
 
     ``base`` may pass precomputed ``base_offsets(spec, t, xp)``.
     """
@@ -316,9 +310,8 @@ def leader_estimate(
     may pass precomputed ``base_offsets`` and ``neighbor_messages``.
     """
     channel = state.channels[0]
-    followers = xp.arange(1, spec.n_followers + 1)
-    lead_msg = channel.held_payload[followers, 0]  # (N, 10)
-    lead_sent = channel.held_send_step[followers, 0]
+    lead_msg = channel.held_payload[1:, 0]  # (N, 10): what each follower holds from node 0
+    lead_sent = channel.held_send_step[1:, 0]
     lead_valid = spec.pinned & (lead_sent >= 0)
     lead_age = xp.where(lead_valid, state.step - lead_sent, 0) * spec.dt
     lead_pos = lead_msg[:, :3] + lead_msg[:, 5:8] * lead_age[:, None]
@@ -332,21 +325,24 @@ def leader_estimate(
     nbr_psi = payload[..., 4]
     nbr_pos = payload[..., :3] + payload[..., 5:8] * age_s[..., None]
     nbr_offsets = formation_offsets_for(spec, t, nbr_psi, xp, base)  # (N, K, 3)
-    implied = nbr_pos - nbr_offsets
     weights = xp.where(valid, spec.neighbor_weight, 0.0)
-    total = xp.sum(weights, axis=-1)
-    safe = xp.where(total > 0, total, 1.0)
-    nbr_est = xp.sum(weights[..., None] * implied, axis=1) / safe[:, None]
-    nbr_vel = xp.sum(weights[..., None] * payload[..., 5:8], axis=1) / safe[:, None]
-    nbr_heading = xp.arctan2(
-        xp.sum(weights * xp.sin(nbr_psi), axis=-1), xp.sum(weights * xp.cos(nbr_psi), axis=-1)
+    # One weighted sum over the slots for [implied p_L (3), v (3), sin ψ, cos ψ, 1].
+    features = xp.concatenate(
+        [
+            nbr_pos - nbr_offsets,
+            payload[..., 5:8],
+            stack_last([xp.sin(nbr_psi), xp.cos(nbr_psi), xp.ones_like(nbr_psi)], xp),
+        ],
+        axis=-1,
     )
+    sums = xp.sum(weights[..., None] * features, axis=1)  # (N, 9)
+    total = sums[:, 8]
     has_nbr = total > 0
-    position = xp.where(lead_valid[:, None], lead_pos, xp.where(has_nbr[:, None], nbr_est, 0.0))
-    velocity = xp.where(
-        lead_valid[:, None], lead_msg[:, 5:8], xp.where(has_nbr[:, None], nbr_vel, 0.0)
-    )
-    heading = xp.where(lead_valid, lead_psi, xp.where(has_nbr, nbr_heading, 0.0))
+    mean = sums[:, :6] / xp.where(has_nbr, total, 1.0)[:, None]
+    nbr = xp.concatenate([mean, xp.arctan2(sums[:, 6:7], sums[:, 7:8])], axis=-1)
+    lead = xp.concatenate([lead_pos, lead_msg[:, 5:8], lead_psi[:, None]], axis=-1)
+    chosen = xp.where(lead_valid[:, None], lead, xp.where(has_nbr[:, None], nbr, 0.0))
+    position, velocity, heading = chosen[:, :3], chosen[:, 3:6], chosen[:, 6]
     return LeaderEstimate(position, velocity, heading, lead_valid | has_nbr)
 
 
@@ -365,66 +361,135 @@ def formation_offsets_for(spec: CoreSpec, t, nbr_headings, xp, base=None):
     )
 
 
-def observe(spec: CoreSpec, state: CoreState, xp):
-    """(N, obs_dim) float32 observations, built from onboard information only.
+class Perception(NamedTuple):
+    """One state as the agents perceive it, shared by the observation, step terms and views.
 
-    Layout: see ``FormationEnv``'s docstring and docs/env.md.
+    Everything except ``clearance`` is onboard information: own state, held messages, and the
+    obstacles within sensing range.
     """
-    sens = spec.sensing
+
+    positions: Any  # (N, 3) follower positions [m]
+    headings: Any  # (N,) follower headings ψ [rad]
+    base_offsets: Any  # (N, 3) formation offsets δ_i(t) at leader heading 0 [m]
+    neighbors: tuple  # held neighbour messages: payload (N, K, 10), age (N, K), valid (N, K)
+    leader: LeaderEstimate
+    offsets: Any  # (N, 3) world-frame δ_i(t) for the estimated leader heading [m]
+    obstacle_vectors: Any  # (N, k, 3) world vectors to the closest points [m] (0 if invalid)
+    obstacle_distances: Any  # (N, k) their signed distances [m] (0 if invalid)
+    obstacle_valid: Any  # (N, k) bool: slot holds an obstacle within sensing range
+    clearance: Any  # (N,) smallest signed distance to any obstacle [m] (inf if none)
+
+
+def perceive(spec: CoreSpec, state: CoreState, xp) -> Perception:
+    """Compute the :class:`Perception` of ``state``.
+
+    The obstacle slots are ``ObstacleField.nearest`` of the follower positions with
+    ``sensing.k_obstacles`` slots and ``sensing.range``; they and ``clearance`` come from one
+    distance query of every follower against every obstacle.
+    """
     pos = positions(spec, state, xp)
-    psi = headings(spec, state, xp)
-    cos_sin = (xp.cos(psi), xp.sin(psi))
     t = state.step * spec.dt
     base = base_offsets(spec, t, xp)
     neighbors = neighbor_messages(spec, state, xp)
     est = leader_estimate(spec, state, xp, base, neighbors)
-    desired = est.position + formation_offsets(spec, t, est.heading, xp, base)
-    error = (pos - desired) * spec.vertical_weight
-    error_body = _rotate_to_body(error, psi, xp, cos_sin) * est.known[:, None]
-    heading_error = _wrap(psi - est.heading, xp) * est.known
-    own_velocity = body_velocities(spec, state, xp)
-    leader_velocity = _rotate_to_body(est.velocity, psi, xp, cos_sin)
+    n, k = spec.n_followers, spec.sensing.k_obstacles
+    if spec.obstacles.n_obstacles == 0:
+        rel, dist = xp.zeros((n, k, 3)), xp.zeros((n, k))
+        valid = xp.zeros((n, k), dtype=bool)
+        clearance = xp.full((n,), xp.inf)
+    else:
+        sd, grad = spec.obstacles.signed_distance_and_gradient(pos, xp)
+        rel, dist, valid = select_nearest(sd, grad, k, spec.sensing.range, xp)
+        clearance = xp.min(sd, axis=-1)
+    return Perception(
+        positions=pos,
+        headings=headings(spec, state, xp),
+        base_offsets=base,
+        neighbors=neighbors,
+        leader=est,
+        offsets=formation_offsets(spec, t, est.heading, xp, base),
+        obstacle_vectors=rel,
+        obstacle_distances=dist,
+        obstacle_valid=valid,
+        clearance=clearance,
+    )
 
-    payload, age, valid = neighbors
-    rel_pos = _rotate_to_body(payload[..., :3] - pos[:, None, :], psi, xp, cos_sin)
-    nbr_velocity = _rotate_to_body(payload[..., 5:8], psi, xp, cos_sin)
+
+def observe(spec: CoreSpec, state: CoreState, xp, perception: Perception | None = None):
+    """(N, obs_dim) float32 observations, built from onboard information only.
+
+    Layout: see ``FormationEnv``'s docstring and docs/env.md. ``perception`` may pass a
+    precomputed ``perceive(spec, state, xp)``.
+    """
+    if perception is None:
+        perception = perceive(spec, state, xp)
+    sens = spec.sensing
+    pos, psi, est = perception.positions, perception.headings, perception.leader
+    n_slots, k = spec.n_neighbor_slots, sens.k_obstacles
+    payload, age, valid = perception.neighbors
+    error = (pos - (est.position + perception.offsets)) * spec.vertical_weight
+    world = [error[:, None, :], est.velocity[:, None, :], payload[..., :3] - pos[:, None, :]]
+    world.append(payload[..., 5:8])
+    if k > 0 and spec.obstacles.n_obstacles > 0:
+        world.append(perception.obstacle_vectors)
+    body = _rotate_to_body(xp.concatenate(world, axis=1), psi, xp)  # one rotation for all
+    heading_error = _wrap(psi - est.heading, xp) * est.known
     vf = valid[..., None]
     nbr = xp.concatenate(
         [
-            rel_pos * vf / sens.position_scale,
-            nbr_velocity * vf / sens.velocity_scale,
-            (age / sens.age_scale)[..., None] * vf,
+            body[:, 2 : 2 + n_slots] * vf,
+            body[:, 2 + n_slots : 2 + 2 * n_slots] * vf,
+            age[..., None] * vf,
             vf * 1.0,
         ],
         axis=-1,
     )
     parts = [
         spec.model_onehot,
-        error_body / sens.position_scale,
+        body[:, 0] * est.known[:, None],
         stack_last([xp.sin(heading_error), xp.cos(heading_error)], xp),
-        own_velocity / sens.velocity_scale,
-        leader_velocity / sens.velocity_scale,
+        body_velocities(spec, state, xp),
+        body[:, 1],
         est.known[:, None] * 1.0,
         xp.reshape(nbr, (spec.n_followers, -1)),
     ]
-    if sens.k_obstacles > 0 and spec.obstacles.n_obstacles == 0:
-        parts.append(xp.zeros((spec.n_followers, sens.k_obstacles * OBSTACLE_FEATURES)))
-    elif sens.k_obstacles > 0:
-        rel, dist, mask = spec.obstacles.nearest(pos, sens.k_obstacles, sens.range, xp)
-        mf = mask[..., None]
+    if k > 0 and spec.obstacles.n_obstacles == 0:
+        parts.append(xp.zeros((spec.n_followers, k * OBSTACLE_FEATURES)))
+    elif k > 0:
+        mf = perception.obstacle_valid[..., None]
         obs_feat = xp.concatenate(
             [
-                _rotate_to_body(rel, psi, xp, cos_sin) * mf / sens.position_scale,
-                (dist / sens.position_scale)[..., None] * mf,
+                body[:, 2 + 2 * n_slots :] * mf,
+                perception.obstacle_distances[..., None] * mf,
                 mf * 1.0,
             ],
             axis=-1,
         )
         parts.append(xp.reshape(obs_feat, (spec.n_followers, -1)))
     since = state.step - state.last_transmit
-    parts.append(xp.reshape(xp.minimum(since, 10**6) / sens.age_scale, (-1, 1)))
+    parts.append(xp.reshape(xp.minimum(since, 10**6), (-1, 1)))
     obs = xp.concatenate([xp.asarray(p, dtype=pos.dtype) for p in parts], axis=-1)
-    return xp.clip(obs, -sens.clip, sens.clip).astype(xp.float32)
+    obs = obs / xp.asarray(_observation_scale(n_slots, k, sens), dtype=pos.dtype)
+    return xp.minimum(xp.maximum(obs, -sens.clip), sens.clip).astype(xp.float32)
+
+
+@functools.lru_cache(maxsize=64)
+def _observation_scale(n_slots: int, k: int, sensing) -> np.ndarray:
+    """(obs_dim,) divisor of each observation component (1 for flags, one-hot, sin and cos)."""
+    pos, vel, age = sensing.position_scale, sensing.velocity_scale, sensing.age_scale
+    scale = (
+        [1.0] * len(MODEL_ORDER)
+        + [pos] * 3
+        + [1.0] * 2
+        + [vel] * 8
+        + [1.0]
+        + ([pos] * 3 + [vel] * 3 + [age, 1.0]) * n_slots
+        + ([pos] * 4 + [1.0]) * k
+        + [age]
+    )
+    scale = np.asarray(scale, dtype=float)
+    scale.flags.writeable = False
+    return scale
 
 
 class StepTerms(NamedTuple):
@@ -437,17 +502,26 @@ class StepTerms(NamedTuple):
     collided: Any  # (N,) bool
 
 
-def step_terms(spec: CoreSpec, state: CoreState, xp) -> StepTerms:
-    """Compute the true (privileged) per-agent terms of ``state`` for reward and metrics."""
-    pos = positions(spec, state, xp)
+def step_terms(
+    spec: CoreSpec, state: CoreState, xp, perception: Perception | None = None
+) -> StepTerms:
+    """Compute the true (privileged) per-agent terms of ``state`` for reward and metrics.
+
+    ``perception`` may pass a precomputed ``perceive(spec, state, xp)`` (its positions,
+    clearance and base offsets are reused).
+    """
     t = state.step * spec.dt
-    lead_psi = xp.broadcast_to(state.leader[3], (spec.n_followers,))
-    desired = state.leader[:3] + formation_offsets(spec, t, lead_psi, xp)
-    error = xp.sqrt(xp.sum(((pos - desired) * spec.vertical_weight) ** 2, axis=-1))
-    if spec.obstacles.n_obstacles > 0:
-        clearance = xp.min(spec.obstacles.signed_distance(pos, xp), axis=-1)
+    if perception is None:
+        pos = positions(spec, state, xp)
+        base = base_offsets(spec, t, xp)
+        if spec.obstacles.n_obstacles > 0:
+            clearance = xp.min(spec.obstacles.signed_distance(pos, xp), axis=-1)
+        else:
+            clearance = xp.full((spec.n_followers,), xp.inf)
     else:
-        clearance = xp.full((spec.n_followers,), xp.inf)
+        pos, base, clearance = perception.positions, perception.base_offsets, perception.clearance
+    desired = state.leader[:3] + formation_offsets(spec, t, state.leader[3], xp, base)
+    error = xp.sqrt(xp.sum(((pos - desired) * spec.vertical_weight) ** 2, axis=-1))
     if spec.leader_kind == "vehicle":
         others = xp.concatenate([pos, xp.reshape(state.leader[:3], (1, 3))])
     else:
@@ -467,12 +541,14 @@ def reward_components(spec: CoreSpec, terms: StepTerms, applied: tuple, transmit
     """Named per-agent reward terms (each ≤ 0, already weighted), arrays of shape (N,)."""
     w = spec.reward
     formation = -w.formation * xp.minimum(terms.formation_error, w.formation_cap)
-    proximity = xp.clip((w.obstacle_margin - terms.obstacle_clearance) / w.obstacle_margin, 0, 1)
+    proximity = (w.obstacle_margin - terms.obstacle_clearance) / w.obstacle_margin
+    proximity = xp.minimum(xp.maximum(proximity, 0.0), 1.0)  # clip to [0, 1]
     obstacle = -w.obstacle * proximity if w.obstacle_margin > 0 else formation * 0.0
     collision = -w.collision * terms.collided
     comm = -(w.comm + spec.cost_per_transmission) * transmit
     efforts = [
-        xp.mean((a / xp.asarray(g.input_limit)) ** 2, axis=-1) for g, a in zip(spec.groups, applied)
+        xp.sum((a / xp.asarray(g.input_limit)) ** 2, axis=-1) / a.shape[-1]  # mean, cheaper
+        for g, a in zip(spec.groups, applied)
     ]
     effort = -w.effort * xp.concatenate(efforts)
     return {
@@ -536,10 +612,12 @@ __all__ = [
     "CoreNoise",
     "CoreState",
     "LeaderEstimate",
+    "Perception",
     "StepTerms",
     "initial_state",
     "leader_estimate",
     "observe",
+    "perceive",
     "reward_components",
     "step_terms",
     "transition",

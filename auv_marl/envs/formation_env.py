@@ -19,7 +19,7 @@ from auv_marl.dynamics import perturb_params
 from auv_marl.envs import core
 from auv_marl.envs.build import MODEL_ORDER, build_core_spec
 from auv_marl.envs.metrics import EpisodeMetrics
-from auv_marl.envs.views import LocalView, build_views
+from auv_marl.envs.views import LocalView, build_views, link_tables
 from auv_marl.scenario import Scenario, load_scenario
 
 ACTION_MODES = ("control", "trigger")
@@ -163,6 +163,8 @@ class FormationEnv(ParallelEnv):
         self._rng = np.random.default_rng()
         self._state: core.CoreState | None = None
         self._obs: np.ndarray | None = None
+        self._perception: core.Perception | None = None
+        self._links = link_tables(self.spec_core)
         self._params: tuple = ()
         self._metrics: EpisodeMetrics | None = None
         self._renderer = None
@@ -211,10 +213,12 @@ class FormationEnv(ParallelEnv):
             current = np.asarray(spec.current_model.initial(self._rng), float)
         self._params = tuple(params)
         self._state = core.initial_state(spec, tuple(states), current, self._noise(), np)
-        self._obs = core.observe(spec, self._state, np)
+        self._perception = _read_only(core.perceive(spec, self._state, np))
+        self._obs = core.observe(spec, self._state, np, self._perception)
         self.agents = list(self.possible_agents)
         self._metrics = EpisodeMetrics(spec)
-        self._metrics.record(self._state, core.step_terms(spec, self._state, np), None, None)
+        terms = core.step_terms(spec, self._state, np, self._perception)
+        self._metrics.record(self._state, terms, None, None)
         if self.base_controller is not None:
             self.base_controller.reset(self, None if seed is None else seed)
         observations = {a: self._obs[i] for i, a in enumerate(self.possible_agents)}
@@ -243,7 +247,7 @@ class FormationEnv(ParallelEnv):
                 controls = self._group_controls(stacked)
                 transmit = stacked[:, -1] > 0
         noise = self._noise()
-        new_state, obs, terms, components = self._advance(controls, transmit, noise)
+        new_state, obs, terms, components, perception = self._advance(controls, transmit, noise)
         failure = self._numerical_failure(new_state)
         agents = list(self.agents)
         if failure:
@@ -262,6 +266,7 @@ class FormationEnv(ParallelEnv):
 
         self._state = new_state
         self._obs = obs
+        self._perception = perception
         self._metrics.record(new_state, terms, transmit, new_state.applied)
         collided = bool(np.any(terms.collided))
         terminated = collided and self.scenario.terminate_on_collision
@@ -301,7 +306,13 @@ class FormationEnv(ParallelEnv):
         return observations, rewards, terminations, truncations, infos
 
     def _advance(self, controls: tuple, transmit: np.ndarray, noise: core.CoreNoise):
-        """Run the pure core one step: (new state, observations, step terms, reward terms)."""
+        """Run the pure core one step.
+
+        Returns:
+            (new state, observations, step terms, reward terms, perception of the new state;
+            None with the jax backend, where ``local_views`` recomputes it).
+
+        """
         spec = self.spec_core
         if self.backend == "numpy":
             # A diverging state overflows; it is detected and reported by _numerical_failure,
@@ -310,12 +321,13 @@ class FormationEnv(ParallelEnv):
                 new_state = core.transition(
                     spec, self._state, self._params, controls, transmit, noise, np
                 )
-                obs = core.observe(spec, new_state, np)
-                terms = core.step_terms(spec, new_state, np)
+                perception = _read_only(core.perceive(spec, new_state, np))
+                obs = core.observe(spec, new_state, np, perception)
+                terms = core.step_terms(spec, new_state, np, perception)
                 components = core.reward_components(
                     spec, terms, new_state.applied, transmit, np
                 )
-            return new_state, obs, terms, components
+            return new_state, obs, terms, components, perception
         import jax
 
         from auv_marl.envs.vector import make_jax_step
@@ -325,7 +337,7 @@ class FormationEnv(ParallelEnv):
         out = jax.device_get(self._jax_step(self._state, self._params, controls, transmit, noise))
         state = jax.tree_util.tree_map(np.asarray, out.state)
         state = state._replace(step=int(state.step))
-        return state, np.asarray(out.observation), out.terms, out.components
+        return state, np.asarray(out.observation), out.terms, out.components, None
 
     def _noise(self) -> core.CoreNoise:
         """One step of random draws (network, current) from the env's RNG."""
@@ -382,9 +394,9 @@ class FormationEnv(ParallelEnv):
 
     def _group_controls(self, stacked: np.ndarray) -> tuple:
         """Per-group physical controls from well-formed stacked actions (see ``_controls_from``)."""
+        clipped = np.minimum(np.maximum(stacked, -1.0), 1.0)
         return tuple(
-            np.clip(stacked[g.start : g.start + g.count, : g.model.input_dim], -1.0, 1.0)
-            * g.input_limit
+            clipped[g.start : g.start + g.count, : g.model.input_dim] * g.input_limit
             for g in self.spec_core.groups
         )
 
@@ -409,9 +421,11 @@ class FormationEnv(ParallelEnv):
         return tuple(controls)
 
     def _numerical_failure(self, state: core.CoreState) -> str:
-        if not np.all(np.isfinite(state.leader)):
+        if not np.isfinite(state.leader).all():
             return "leader state is not finite"
         for group, x in zip(self.spec_core.groups, state.groups):
+            if np.isfinite(x).all():
+                continue
             bad = ~np.all(np.isfinite(x), axis=1)
             if np.any(bad):
                 names = [group.agent_names[i] for i in np.flatnonzero(bad)]
@@ -423,8 +437,15 @@ class FormationEnv(ParallelEnv):
         """Onboard information of each live agent (what scripted policies act on)."""
         if self._state is None:
             raise RuntimeError("call reset() before local_views()")
+        if self._perception is None:
+            self._perception = _read_only(core.perceive(self.spec_core, self._state, np))
         return build_views(
-            self.spec_core, self._state, self._obs, self.agents if agents is None else agents
+            self.spec_core,
+            self._state,
+            self._obs,
+            self.agents if agents is None else agents,
+            self._perception,
+            self._links,
         )
 
     def state(self) -> np.ndarray:
@@ -484,3 +505,16 @@ class FormationEnv(ParallelEnv):
             f"FormationEnv({self.scenario.name!r}, action_mode={self.action_mode!r}, "
             f"agents={len(self.possible_agents)})"
         )
+
+
+def _read_only(perception: core.Perception) -> core.Perception:
+    """Mark the perception's numpy arrays read-only and return it.
+
+    Every ``local_views()`` call of a step hands out rows of the same arrays, so a policy must
+    not be able to change, by writing into its view, what the next call returns.
+    """
+    for value in perception:
+        for leaf in value if isinstance(value, tuple) else (value,):
+            if isinstance(leaf, np.ndarray):
+                leaf.flags.writeable = False
+    return perception

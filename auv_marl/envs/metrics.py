@@ -53,17 +53,17 @@ class EpisodeMetrics:
         errors = np.asarray(terms.formation_error)
         self.sq_error_sum += float((errors**2).sum())
         self.error_samples += errors.size
-        self.max_error_series.append(float(errors.max()))
-        self.min_clearance = min(
-            self.min_clearance, float(np.asarray(terms.obstacle_clearance).min())
-        )
+        # Python min/max of the per-agent lists: exact, and cheaper than numpy's on N values.
+        self.max_error_series.append(max(errors.tolist()))
+        self.min_clearance = min(self.min_clearance, *np.asarray(terms.obstacle_clearance).tolist())
         self.min_vehicle_distance = min(
-            self.min_vehicle_distance, float(np.asarray(terms.vehicle_distance).min())
+            self.min_vehicle_distance, *np.asarray(terms.vehicle_distance).tolist()
         )
-        self.collisions += int(np.asarray(terms.collided).sum())
+        self.collisions += int(np.count_nonzero(terms.collided))
         positions = np.asarray(terms.positions)
         if self._last_positions is not None:
-            self.path_length += np.linalg.norm(positions - self._last_positions, axis=-1)
+            moved = positions - self._last_positions
+            self.path_length += np.sqrt(np.add.reduce(moved * moved, axis=-1))  # row norms
         self._last_positions = positions
         if transmit is None:
             return
@@ -71,8 +71,8 @@ class EpisodeMetrics:
         self.transmissions += np.asarray(transmit, dtype=int)
         for group, a in zip(self.spec.groups, applied):
             ratio = np.abs(a) / group.input_limit
-            self.effort_sum += float((ratio**2).mean(axis=-1).sum())
-            self.saturated += int((ratio >= 1.0 - 1e-9).any(axis=-1).sum())
+            self.effort_sum += float(((ratio**2).sum(axis=-1) / ratio.shape[-1]).sum())
+            self.saturated += int(np.count_nonzero((ratio >= 1.0 - 1e-9).any(axis=-1)))
 
     def convergence_time(self, threshold: float = CONVERGENCE_THRESHOLD_M) -> float | None:
         """First time after which every agent's formation error stays below ``threshold``."""

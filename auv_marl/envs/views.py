@@ -9,6 +9,7 @@ global state is only available through ``FormationEnv.state()``.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -95,75 +96,118 @@ class LocalView:
     observation: np.ndarray
 
 
+class ChannelLinks(NamedTuple):
+    """Static in-neighbour table of one channel, for every agent (read-only arrays)."""
+
+    senders: tuple  # per agent: (k_i,) in-neighbour node ids (0 = leader), ascending
+    weights: tuple  # per agent: (k_i,) graph weights a_ij (b_i for the leader)
+    padded: np.ndarray  # (N, max k_i) senders, right-padded with node 0 (sliced away)
+
+
+def link_tables(spec: CoreSpec) -> tuple[ChannelLinks, ...]:
+    """Static in-neighbour tables of every channel (what ``build_views`` gathers from)."""
+    tables = []
+    for channel in spec.channels:
+        senders, weights = [], []
+        for i in range(spec.n_followers):
+            ids = np.asarray(channel.graph.in_neighbors(i + 1), dtype=int)
+            w = np.array(
+                [channel.graph.pinning[i] if j == 0 else channel.graph.adjacency[i, j - 1]
+                 for j in ids]
+            )
+            ids.flags.writeable = False
+            w.flags.writeable = False
+            senders.append(ids)
+            weights.append(w)
+        width = max((len(ids) for ids in senders), default=0)
+        padded = np.zeros((spec.n_followers, width), dtype=int)
+        for i, ids in enumerate(senders):
+            padded[i, : len(ids)] = ids
+        padded.flags.writeable = False
+        tables.append(ChannelLinks(tuple(senders), tuple(weights), padded))
+    return tuple(tables)
+
+
 def build_views(
-    spec: CoreSpec, state: core.CoreState, observations: np.ndarray, agents: list[str] | None = None
+    spec: CoreSpec,
+    state: core.CoreState,
+    observations: np.ndarray,
+    agents: list[str] | None = None,
+    perception: core.Perception | None = None,
+    links: tuple[ChannelLinks, ...] | None = None,
 ) -> dict[str, LocalView]:
-    """LocalViews of the listed agents (default: all) from the core state (numpy)."""
-    pos = core.positions(spec, state, np)
-    psi = core.headings(spec, state, np)
-    est = core.leader_estimate(spec, state, np)
+    """LocalViews of the listed agents (default: all) from the core state (numpy).
+
+    ``perception`` and ``links`` may pass precomputed ``core.perceive(spec, state, np)`` and
+    ``link_tables(spec)``.
+    """
+    if perception is None:
+        perception = core.perceive(spec, state, np)
+    if links is None:
+        links = link_tables(spec)
+    pos, psi, est = perception.positions, perception.headings, perception.leader
     t = state.step * spec.dt
-    offsets = core.formation_offsets(spec, t, est.heading, np)
+    offsets = perception.offsets
     offset_rates = (core.formation_offsets(spec, t + spec.dt, est.heading, np) - offsets) / spec.dt
-    if spec.sensing.k_obstacles > 0:
-        rel, dist, valid = spec.obstacles.nearest(
-            pos, spec.sensing.k_obstacles, spec.sensing.range, np
-        )
-    else:
-        rel = np.zeros((spec.n_followers, 0, 3))
-        dist = np.zeros((spec.n_followers, 0))
-        valid = np.zeros((spec.n_followers, 0), dtype=bool)
-    wanted = set(spec.agent_names if agents is None else agents)
+    desired = np.where(spec.vertical_weight > 0, est.position + offsets, pos)
+    desired_velocity = est.velocity + offset_rates
+    rel, dist, valid = (
+        perception.obstacle_vectors,
+        perception.obstacle_distances,
+        perception.obstacle_valid,
+    )
+    since = np.minimum(state.step - np.asarray(state.last_transmit), 2**30).tolist()
+    heading, leader_heading = psi.tolist(), est.heading.tolist()
+    known = est.known.tolist()
+    step, t = int(state.step), float(t)
+    wanted = None if agents is None else set(agents)
+    held = []  # per channel: payload (N, k, 10), age (N, k), valid (N, k), every agent at once
+    for ch_state, table in zip(state.channels, links):
+        receivers = np.arange(1, spec.n_followers + 1)[:, None]
+        sent = ch_state.held_send_step[receivers, table.padded]
+        got = sent >= 0
+        payload = np.asarray(ch_state.held_payload[receivers, table.padded])
+        held.append((payload, np.where(got, state.step - sent, 0), got))
     views = {}
     for group, x, applied in zip(spec.groups, state.groups, state.applied):
         for local, name in enumerate(group.agent_names):
-            if name not in wanted:
+            if wanted is not None and name not in wanted:
                 continue
             i = group.start + local
             messages = {}
-            for channel, ch_state in zip(spec.channels, state.channels):
-                senders = np.asarray(channel.graph.in_neighbors(i + 1), dtype=int)
-                sent = ch_state.held_send_step[i + 1, senders]
-                got = sent >= 0
-                weights = np.array(
-                    [
-                        channel.graph.pinning[i] if j == 0 else channel.graph.adjacency[i, j - 1]
-                        for j in senders
-                    ]
-                )
+            for channel, table, (payload, age, got) in zip(spec.channels, links, held):
+                k = len(table.senders[i])
                 messages[channel.name] = ReceivedMessages(
-                    senders=senders,
-                    payload=np.asarray(ch_state.held_payload[i + 1, senders]),
-                    age_steps=np.where(got, state.step - sent, 0),
-                    valid=got,
-                    weights=weights,
+                    senders=table.senders[i],
+                    payload=payload[i, :k],
+                    age_steps=age[i, :k],
+                    valid=got[i, :k],
+                    weights=table.weights[i],
                 )
             views[name] = LocalView(
                 agent=name,
                 index=i,
                 model=group.model.name,
-                step=int(state.step),
-                t=float(t),
+                step=step,
+                t=t,
                 dt=spec.dt,
                 state=np.asarray(x[local]),
                 applied=np.asarray(applied[local]),
                 input_limit=group.input_limit,
                 position=pos[i],
-                heading=float(psi[i]),
+                heading=heading[i],
                 leader_position=est.position[i],
                 leader_velocity=est.velocity[i],
-                leader_heading=float(est.heading[i]),
-                leader_known=bool(est.known[i]),
+                leader_heading=leader_heading[i],
+                leader_known=known[i],
                 offset=offsets[i],
-                desired_position=np.where(
-                    spec.vertical_weight[i] > 0, est.position[i] + offsets[i], pos[i]
-                ),
-                desired_velocity=est.velocity[i] + offset_rates[i],
+                desired_position=desired[i],
+                desired_velocity=desired_velocity[i],
                 messages=messages,
                 obstacle_vectors=rel[i],
                 obstacle_distances=dist[i],
                 obstacle_valid=valid[i],
-                steps_since_transmit=int(min(state.step - state.last_transmit[i], 2**30)),
+                steps_since_transmit=since[i],
                 observation=observations[i],
             )
     return views

@@ -1,12 +1,35 @@
-"""Exact Euclidean signed distance functions with analytic gradients.
+"""Exact Euclidean signed distance of spheres, vertical cylinders and boxes, with gradients.
 
-Each kernel takes query points ``(..., 3)`` [m] and the stacked parameters of K primitives of
-one kind, and returns ``(sd, grad)`` with ``sd: (..., K)`` [m] (negative inside) and
-``grad: (..., K, 3)`` the unit outward normal at the closest surface point, so that the
-closest surface point is always ``p − sd · grad``.  The SDFs are exact (not bounds), edges
-and corners included.  Outside a convex primitive the SDF is C¹ and ``grad`` is its true
-gradient; inside, ``grad`` is the normal of the nearest face, with ties (the medial axis)
-broken in a fixed order documented per kernel.
+One kernel serves all three kinds.  Each primitive j is a box in a space whose axes are
+*groups* of world axes: with d = p − c_j, component k of the "box coordinates" is the radial
+distance ρ_k = ‖d restricted to group k‖, and
+
+    q_k = ρ_k − h_jk,    sd = ‖max(q, 0)‖ + min(max_k q_k, 0).
+
+===============  =======================  ======================================  ==========
+kind             groups (k = 0, 1, 2)     h_j                                     centre c_j
+===============  =======================  ======================================  ==========
+sphere           {x, y, z}, –, –          (r, ∞, ∞)                               centre
+vertical         {x, y}, {z}, –           (r, (z_max − z_min)/2, ∞)               (x, y,
+cylinder                                                                          z_mid)
+box              {x}, {y}, {z}            half extents                            centre
+===============  =======================  ======================================  ==========
+
+so sd is ‖p − c‖ − r for a sphere, ‖(max(a, 0), max(b, 0))‖ + min(max(a, b), 0) with
+a = ρ_xy − r, b = |z − z_mid| − h for a cylinder, and ‖max(q, 0)‖ + min(max q, 0) with
+q = |p − c| − h for a box.  An unused component has h = ∞ (q = −∞): it never counts.
+
+``grad: (..., K, 3)`` is the unit outward normal at the closest surface point, so the closest
+surface point is always ``p − sd · grad``.  With e_k the unit vector of d restricted to group
+k (a singleton group gives sign(d_a) e_a):
+
+* outside (‖max(q, 0)‖ > 0), grad = Σ_k max(q_k, 0) e_k / ‖max(q, 0)‖, the true gradient (the
+  SDF of a convex primitive is C¹ outside);
+* inside and on the surface, grad = e_k of the largest q_k, i.e. the nearest face; ties go to
+  the lowest k (box: x, then y, then z; cylinder: the side before the caps).
+* where ρ_k = 0 the direction e_k is a fixed choice: sphere centre +z, cylinder axis
+  e_ρ = +x, box sign(0) = +1; there ρ_k is evaluated as e_k · d (= 0), so its autodiff
+  derivative is that same e_k.
 
 Array-API style only (``xp`` = numpy or jax.numpy): no in-place updates, no branching on
 values; divisions and square roots are guarded with ``xp.where`` so that values and JAX
@@ -19,117 +42,51 @@ from __future__ import annotations
 from typing import Any
 
 
-def _norm(v: Any, xp: Any) -> Any:
-    """Euclidean norm over the last axis, with a finite autodiff gradient at 0 (JAX)."""
-    return _sqrt0(xp.sum(v * v, axis=-1), xp)
+def _sqrt_and_safe(square: Any, xp: Any) -> tuple[Any, Any]:
+    """(sqrt(square), the same with 0 replaced by 1), never feeding 0 into sqrt (double-where).
 
-
-def _sqrt0(square: Any, xp: Any) -> Any:
-    """sqrt(square) that is exactly 0 at 0 and never feeds 0 into sqrt (double-where)."""
+    ``square`` is a sum of squares (≥ 0); the guard keeps JAX autodiff finite at 0.
+    """
     positive = square > 0
-    return xp.where(positive, xp.sqrt(xp.where(positive, square, 1.0)), 0.0)
+    safe = xp.sqrt(xp.where(positive, square, 1.0))
+    return xp.where(positive, safe, 0.0), safe
 
 
-def _safe(x: Any, xp: Any) -> Any:
-    """``x`` with zeros replaced by ones (denominator guard)."""
-    return xp.where(x > 0, x, 1.0)
-
-
-def _sign(x: Any, xp: Any) -> Any:
-    """+1 for x ≥ 0, −1 otherwise (so that sign(0) picks the + side deterministically)."""
-    return xp.where(x >= 0, 1.0, -1.0)
-
-
-def sphere_sdf(points: Any, centers: Any, radii: Any, xp: Any) -> tuple[Any, Any]:
-    """Spheres: sd = ‖p − c‖ − r; grad = (p − c)/‖p − c‖ (+z at the centre).
-
-    Args:
-        points: ``(..., 3)`` [m].
-        centers: ``(K, 3)`` [m].
-        radii: ``(K,)`` [m].
-        xp: Array namespace.
-
-    """
-    d = points[..., None, :] - centers  # (..., K, 3)
-    r = _norm(d, xp)
-    grad_out = d / _safe(r, xp)[..., None]
-    up = xp.asarray([0.0, 0.0, 1.0]) + 0.0 * d
-    grad = xp.where((r > 0)[..., None], grad_out, up)
-    return r - radii, grad
-
-
-def box_sdf(points: Any, centers: Any, half_extents: Any, xp: Any) -> tuple[Any, Any]:
-    """Axis-aligned boxes: with q = |p − c| − h, sd = ‖max(q, 0)‖ + min(max_k q_k, 0).
-
-    Outside, grad = sign(p − c) ⊙ max(q, 0)/‖max(q, 0)‖ (faces, edges and corners).  Inside
-    (and on the surface), grad = sign(p_k − c_k) e_k for the axis k of the largest q_k, i.e.
-    the nearest face; ties go to the lowest axis (x, then y, then z), sign(0) = +1.
-
-    Args:
-        points: ``(..., 3)`` [m].
-        centers: ``(K, 3)`` [m].
-        half_extents: ``(K, 3)`` [m], all > 0.
-        xp: Array namespace.
-
-    """
-    d = points[..., None, :] - centers  # (..., K, 3)
-    s = _sign(d, xp)
-    q = xp.abs(d) - half_extents
-    q_out = xp.maximum(q, 0.0)
-    outside = _norm(q_out, xp)
-    q_max = xp.max(q, axis=-1)
-    sd = outside + xp.minimum(q_max, 0.0)
-    grad_out = s * q_out / _safe(outside, xp)[..., None]
-    qx, qy, qz = q[..., 0], q[..., 1], q[..., 2]
-    pick_x = (qx >= qy) & (qx >= qz)
-    pick_y = ~pick_x & (qy >= qz)
-    pick_z = ~pick_x & ~pick_y
-    one_hot = xp.stack([pick_x, pick_y, pick_z], axis=-1)
-    grad_in = xp.where(one_hot, s, 0.0)
-    grad = xp.where((outside > 0)[..., None], grad_out, grad_in)
-    return sd, grad
-
-
-def vertical_cylinder_sdf(
-    points: Any, centers_xy: Any, z_min: Any, z_max: Any, radii: Any, xp: Any
+def grouped_box_sdf(
+    points: Any, centers: Any, half_extents: Any, groups: Any, fallback: Any, xp: Any
 ) -> tuple[Any, Any]:
-    """Finite vertical cylinders with flat caps (axis ∥ z).
+    """Signed distances ``(..., K)`` [m] and unit outward normals ``(..., K, 3)``.
 
-    In the (radial, axial) half-plane: a = ρ − r with ρ = ‖p_xy − c_xy‖, b = |z − z_c| − h
-    with z_c = (z_min + z_max)/2 and h = (z_max − z_min)/2;
-    sd = ‖(max(a, 0), max(b, 0))‖ + min(max(a, b), 0).
-    Outside, grad = (max(a, 0) e_ρ + max(b, 0) sign(z − z_c) e_z)/‖·‖ (side, cap, or rim).
-    Inside (and on the surface), grad = e_ρ if a ≥ b (the side is nearest, ties included)
-    else sign(z − z_c) e_z.  On the axis (ρ = 0) e_ρ = +x.
+    See the module docstring for the formula and the choices on the medial axis.
 
     Args:
-        points: ``(..., 3)`` [m].
-        centers_xy: ``(K, 2)`` [m], axis position.
-        z_min: ``(K,)`` [m], bottom cap height (z up).
-        z_max: ``(K,)`` [m], top cap height, > z_min.
-        radii: ``(K,)`` [m].
+        points: ``(..., 3)`` [m] query points.
+        centers: ``(K, 3)`` [m], c_j.
+        half_extents: ``(K, 3)`` [m], h_jk > 0; ``inf`` for an unused component.
+        groups: ``(K, 3, 3)`` 0/1, ``groups[j, k, a] = 1`` if world axis a belongs to group
+            k of primitive j (the groups of one primitive partition the three axes).
+        fallback: ``(K, 3, 3)``, the unit direction e_k used where ρ_k = 0 (zero for an
+            unused component).
         xp: Array namespace.
 
     """
-    dxy = points[..., None, :2] - centers_xy  # (..., K, 2)
-    rho = _norm(dxy, xp)
-    ex = xp.where(rho > 0, dxy[..., 0] / _safe(rho, xp), 1.0)
-    ey = xp.where(rho > 0, dxy[..., 1] / _safe(rho, xp), 0.0)
-    z_c = 0.5 * (z_min + z_max)
-    half = 0.5 * (z_max - z_min)
-    dz = points[..., None, 2] - z_c
-    sz = _sign(dz, xp)
-    a = rho - radii
-    b = xp.abs(dz) - half
-    a_out, b_out = xp.maximum(a, 0.0), xp.maximum(b, 0.0)
-    outside = _sqrt0(a_out * a_out + b_out * b_out, xp)
-    sd = outside + xp.minimum(xp.maximum(a, b), 0.0)
-    inv = 1.0 / _safe(outside, xp)
-    grad_out = xp.stack([a_out * ex * inv, a_out * ey * inv, b_out * sz * inv], axis=-1)
-    side = a >= b
-    zero = 0.0 * a
-    grad_in = xp.stack(
-        [xp.where(side, ex, zero), xp.where(side, ey, zero), xp.where(side, zero, sz)], axis=-1
+    d = points[..., None, :] - centers  # (..., K, 3)
+    radial_sq = xp.sum((d * d)[..., None, :] * groups, axis=-1)  # (..., K, 3): ρ_k²
+    has_direction = radial_sq > 0
+    safe_radial = xp.sqrt(xp.where(has_direction, radial_sq, 1.0))
+    # Where ρ_k = 0 the value e_k · d is 0 too, and its autodiff gradient is the chosen e_k.
+    radial = xp.where(has_direction, safe_radial, xp.sum(fallback * d[..., None, :], axis=-1))
+    direction = xp.where(
+        has_direction[..., None], d[..., None, :] * groups / safe_radial[..., None], fallback
+    )  # (..., K, 3, 3): e_k
+    q = radial - half_extents
+    q_out = xp.maximum(q, 0.0)
+    outside_sq = xp.sum(q_out * q_out, axis=-1)
+    outside, safe_outside = _sqrt_and_safe(outside_sq, xp)
+    sd = outside + xp.minimum(xp.max(q, axis=-1), 0.0)
+    nearest_face = xp.argmax(q, axis=-1)[..., None] == xp.arange(3)  # first maximum: lowest k
+    coefficient = xp.where(
+        (outside_sq > 0)[..., None], q_out / safe_outside[..., None], nearest_face
     )
-    grad = xp.where((outside > 0)[..., None], grad_out, grad_in)
+    grad = xp.sum(coefficient[..., None] * direction, axis=-2)
     return sd, grad

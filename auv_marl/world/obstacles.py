@@ -21,7 +21,7 @@ from typing import Any
 
 import numpy as np
 
-from auv_marl.world._sdf import box_sdf, sphere_sdf, vertical_cylinder_sdf
+from auv_marl.world._sdf import grouped_box_sdf
 from auv_marl.world._validation import check_array, check_keys, check_scalar, pop_radius, spec_type
 
 __all__ = [
@@ -31,6 +31,7 @@ __all__ = [
     "VerticalCylinder",
     "empc_obstacles",
     "make_obstacles",
+    "select_nearest",
 ]
 
 
@@ -102,6 +103,39 @@ class Box:
 _KINDS = (Sphere, VerticalCylinder, Box)
 
 
+_SPHERE_GROUPS = ((1.0, 1.0, 1.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+_CYLINDER_GROUPS = ((1.0, 1.0, 0.0), (0.0, 0.0, 1.0), (0.0, 0.0, 0.0))
+_BOX_GROUPS = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+
+
+def _grouped_boxes(obstacles: tuple) -> dict[str, np.ndarray]:
+    """Per-obstacle grouped-box parameters (``_sdf.grouped_box_sdf``), in the given order."""
+    centers, half, groups, fallback = [], [], [], []
+    for o in obstacles:
+        if isinstance(o, Sphere):
+            centers.append(np.asarray(o.center, dtype=float))
+            half.append((float(o.radius), math.inf, math.inf))
+            groups.append(_SPHERE_GROUPS)
+            fallback.append(((0.0, 0.0, 1.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)))
+        elif isinstance(o, VerticalCylinder):
+            z_min, z_max = float(o.z_min), float(o.z_max)
+            centers.append(np.array([*np.asarray(o.center_xy, dtype=float), 0.5 * (z_min + z_max)]))
+            half.append((float(o.radius), 0.5 * (z_max - z_min), math.inf))
+            groups.append(_CYLINDER_GROUPS)
+            fallback.append(((1.0, 0.0, 0.0), (0.0, 0.0, 1.0), (0.0, 0.0, 0.0)))
+        else:
+            centers.append(np.asarray(o.center, dtype=float))
+            half.append(np.asarray(o.half_extents, dtype=float))
+            groups.append(_BOX_GROUPS)
+            fallback.append(_BOX_GROUPS)
+    return {
+        "sdf_centers": np.asarray(centers, dtype=float).reshape(-1, 3),
+        "sdf_half_extents": np.asarray(half, dtype=float).reshape(-1, 3),
+        "sdf_groups": np.asarray(groups, dtype=float).reshape(-1, 3, 3),
+        "sdf_fallback": np.asarray(fallback, dtype=float).reshape(-1, 3, 3),
+    }
+
+
 def _stack(rows: list, width: int | None) -> np.ndarray:
     shape = (0,) if width is None else (0, width)
     return np.asarray(rows, dtype=float).reshape(-1, *shape[1:]) if rows else np.zeros(shape)
@@ -119,6 +153,9 @@ class ObstacleField:
         box_centers, box_half_extents: ``(Kb, 3)`` ×2 stacked box parameters.
         column_order: ``(K,)`` int, column of obstacle i in the kind-grouped concatenation
             [spheres, cylinders, boxes].
+        sdf_centers, sdf_half_extents, sdf_groups, sdf_fallback: ``(K, 3)``, ``(K, 3)``,
+            ``(K, 3, 3)``, ``(K, 3, 3)``: every obstacle, in the given order, as the grouped
+            box of ``_sdf.grouped_box_sdf`` (what the distance queries evaluate).
 
     """
 
@@ -132,6 +169,10 @@ class ObstacleField:
     box_centers: np.ndarray = field(init=False, repr=False)
     box_half_extents: np.ndarray = field(init=False, repr=False)
     column_order: np.ndarray = field(init=False, repr=False)
+    sdf_centers: np.ndarray = field(init=False, repr=False)
+    sdf_half_extents: np.ndarray = field(init=False, repr=False)
+    sdf_groups: np.ndarray = field(init=False, repr=False)
+    sdf_fallback: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         obstacles = tuple(self.obstacles)
@@ -160,6 +201,7 @@ class ObstacleField:
             "box_centers": _stack([o.center for o in boxes], 3),
             "box_half_extents": _stack([o.half_extents for o in boxes], 3),
             "column_order": order,
+            **_grouped_boxes(obstacles),
         }
         for name, value in values.items():
             if isinstance(value, np.ndarray):
@@ -185,27 +227,14 @@ class ObstacleField:
 
         """
         points = xp.asarray(points) + 0.0
-        parts = []
-        if self.sphere_radii.shape[0]:
-            parts.append(sphere_sdf(points, xp.asarray(self.sphere_centers),
-                                    xp.asarray(self.sphere_radii), xp))
-        if self.cylinder_radii.shape[0]:
-            parts.append(vertical_cylinder_sdf(
-                points, xp.asarray(self.cylinder_centers_xy), xp.asarray(self.cylinder_z_min),
-                xp.asarray(self.cylinder_z_max), xp.asarray(self.cylinder_radii), xp))
-        if self.box_centers.shape[0]:
-            parts.append(box_sdf(points, xp.asarray(self.box_centers),
-                                 xp.asarray(self.box_half_extents), xp))
-        if not parts:
-            empty = 0.0 * points[..., None, :][..., :0, :]  # (..., 0, 3)
-            return empty[..., 0], empty
-        sd = xp.concatenate([p[0] for p in parts], axis=-1)
-        grad = xp.concatenate([p[1] for p in parts], axis=-2)
-        if len(parts) > 1:
-            order = xp.asarray(self.column_order)
-            sd = xp.take(sd, order, axis=-1)
-            grad = xp.take(grad, order, axis=-2)
-        return sd, grad
+        return grouped_box_sdf(
+            points,
+            xp.asarray(self.sdf_centers),
+            xp.asarray(self.sdf_half_extents),
+            xp.asarray(self.sdf_groups),
+            xp.asarray(self.sdf_fallback),
+            xp,
+        )
 
     def signed_distance(self, points: Any, xp: Any = np) -> Any:
         """Exact signed distances ``(..., K)`` [m] from ``points`` ``(..., 3)``; negative inside."""
@@ -246,23 +275,47 @@ class ObstacleField:
         """
         if isinstance(k, bool) or not isinstance(k, int) or k < 0:
             raise ValueError(f"ObstacleField.nearest: k = {k!r}: expected an int >= 0")
-        if sensing_range is None:
-            sensing_range = math.inf
         sd, grad = self.signed_distance_and_gradient(points, xp)
-        missing = k - self.n_obstacles
-        if missing > 0:
-            pad = 0.0 * xp.asarray(points)[..., :1] + xp.full((missing,), math.inf)
-            sd = xp.concatenate([sd, pad], axis=-1)
-            grad = xp.concatenate([grad, xp.zeros_like(pad)[..., None] + xp.zeros((missing, 3))],
-                                  axis=-2)
-        key = xp.where(sd <= sensing_range, sd, math.inf)
-        index = xp.argsort(key, axis=-1, stable=True)[..., :k]
-        dist = xp.take_along_axis(key, index, axis=-1)
-        normal = xp.take_along_axis(grad, index[..., None], axis=-2)
-        mask = dist < math.inf
-        distances = xp.where(mask, dist, 0.0)
-        rel_vectors = xp.where(mask[..., None], -distances[..., None] * normal, 0.0)
-        return rel_vectors, distances, mask
+        return select_nearest(sd, grad, k, sensing_range, xp)
+
+
+def select_nearest(
+    sd: Any, grad: Any, k: int, sensing_range: float = math.inf, xp: Any = np
+) -> tuple[Any, Any, Any]:
+    """:meth:`ObstacleField.nearest` from precomputed ``signed_distance_and_gradient``.
+
+    Args:
+        sd: ``(..., K)`` [m] signed distances of the query points to every obstacle.
+        grad: ``(..., K, 3)`` the matching unit outward normals.
+        k: Number of slots, a Python int ≥ 0.
+        sensing_range: [m] h; ``math.inf`` (or ``None``) keeps all obstacles.
+        xp: Array namespace.
+
+    Returns:
+        ``(rel_vectors (..., k, 3), distances (..., k), mask (..., k))`` as
+        :meth:`ObstacleField.nearest`.
+
+    """
+    if isinstance(k, bool) or not isinstance(k, int) or k < 0:
+        raise ValueError(f"ObstacleField.nearest: k = {k!r}: expected an int >= 0")
+    if sensing_range is None:
+        sensing_range = math.inf
+    key = xp.where(sd <= sensing_range, sd, math.inf)
+    # Per obstacle [ranking key, vector to the closest point], gathered in one call.
+    ranked = xp.concatenate([key[..., None], -sd[..., None] * grad], axis=-1)  # (..., K, 4)
+    missing = k - sd.shape[-1]
+    if missing > 0:
+        batch = tuple(sd.shape[:-1])
+        pad = xp.concatenate(
+            [xp.full(batch + (missing, 1), math.inf), xp.zeros(batch + (missing, 3))], axis=-1
+        )
+        ranked = xp.concatenate([ranked, xp.asarray(pad, dtype=ranked.dtype)], axis=-2)
+    index = xp.argsort(ranked[..., 0], axis=-1, stable=True)[..., :k]
+    ranked = xp.take_along_axis(ranked, index[..., None], axis=-2)  # (..., k, 4)
+    mask = ranked[..., 0] < math.inf
+    distances = xp.where(mask, ranked[..., 0], 0.0)
+    rel_vectors = xp.where(mask[..., None], ranked[..., 1:], 0.0)
+    return rel_vectors, distances, mask
 
 
 # ------------------------------------------------------------------------------ config

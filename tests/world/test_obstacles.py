@@ -334,3 +334,84 @@ def test_autodiff_gradient_is_finite_and_matches_analytic(jnp64, rng):
         sd, grad = field.signed_distance_and_gradient(p)
         smooth = np.where(sd[:, 0] > 0, sd[:, 0] > 1e-6, medial_margin(obstacle, p) > 1e-6)
         np.testing.assert_allclose(auto[smooth], grad[smooth, 0], atol=1e-9)
+
+
+# ------------------------------------------------------- one kernel for every primitive kind
+
+
+def per_kind_closed_form(obstacle, p):
+    """Each kind's own SDF formula and normal (the per-kind kernels the grouped one replaces)."""
+    if isinstance(obstacle, Sphere):
+        d = p - obstacle.center
+        r = np.sqrt(np.sum(d * d, axis=-1))
+        grad = np.where((r > 0)[:, None], d / np.where(r > 0, r, 1.0)[:, None], [0.0, 0.0, 1.0])
+        return r - obstacle.radius, grad
+    if isinstance(obstacle, Box):
+        d = p - obstacle.center
+        s = np.where(d >= 0, 1.0, -1.0)
+        q = np.abs(d) - obstacle.half_extents
+        q_out = np.maximum(q, 0.0)
+        outside = np.sqrt(np.sum(q_out * q_out, axis=-1))
+        sd = outside + np.minimum(q.max(axis=-1), 0.0)
+        grad_out = s * q_out / np.where(outside > 0, outside, 1.0)[:, None]
+        grad_in = np.where(np.eye(3, dtype=bool)[np.argmax(q, axis=-1)], s, 0.0)
+        return sd, np.where((outside > 0)[:, None], grad_out, grad_in)
+    dxy = p[:, :2] - obstacle.center_xy
+    rho = np.sqrt(np.sum(dxy * dxy, axis=-1))
+    safe = np.where(rho > 0, rho, 1.0)
+    ex, ey = np.where(rho > 0, dxy[:, 0] / safe, 1.0), np.where(rho > 0, dxy[:, 1] / safe, 0.0)
+    dz = p[:, 2] - 0.5 * (obstacle.z_min + obstacle.z_max)
+    sz = np.where(dz >= 0, 1.0, -1.0)
+    a, b = rho - obstacle.radius, np.abs(dz) - 0.5 * (obstacle.z_max - obstacle.z_min)
+    a_out, b_out = np.maximum(a, 0.0), np.maximum(b, 0.0)
+    outside = np.sqrt(a_out * a_out + b_out * b_out)
+    sd = outside + np.minimum(np.maximum(a, b), 0.0)
+    inv = 1.0 / np.where(outside > 0, outside, 1.0)
+    grad_out = np.stack([a_out * ex * inv, a_out * ey * inv, b_out * sz * inv], axis=-1)
+    side = a >= b
+    grad_in = np.stack([np.where(side, ex, 0.0), np.where(side, ey, 0.0),
+                        np.where(side, 0.0, sz)], axis=-1)
+    return sd, np.where((outside > 0)[:, None], grad_out, grad_in)
+
+
+def special_points(obstacle):
+    """Centres, axes, mid-planes, faces, edges and corners: the medial-axis choices."""
+    if isinstance(obstacle, Sphere):
+        c, r = np.asarray(obstacle.center), obstacle.radius
+        return np.stack([c, c + [r, 0, 0], c - [0, 0, r], c + [0.5 * r, 0, 0]])
+    if isinstance(obstacle, Box):
+        c, h = np.asarray(obstacle.center), np.asarray(obstacle.half_extents)
+        signs = np.array(np.meshgrid([-1, 0, 1], [-1, 0, 1], [-1, 0, 1])).reshape(3, -1).T
+        return np.concatenate([c + signs * h, c + 0.5 * signs * h, c + 2 * signs * h])
+    cxy, r = np.asarray(obstacle.center_xy), obstacle.radius
+    zc, h = 0.5 * (obstacle.z_min + obstacle.z_max), 0.5 * (obstacle.z_max - obstacle.z_min)
+    rows = [[cxy[0] + u * r, cxy[1], zc + w * h] for u in (0, 0.5, 1, 2) for w in (-2, -1, 0, 1, 2)]
+    return np.asarray(rows + [[cxy[0], cxy[1] - r, zc], [cxy[0], cxy[1], zc + 0.5 * h]])
+
+
+@pytest.mark.parametrize("kind", sorted(SURFACES))
+def test_grouped_kernel_matches_each_kinds_closed_form(kind, rng):
+    obstacle = SURFACES[kind][0]
+    p = np.concatenate([query_points(obstacle, rng, m=2000), special_points(obstacle)])
+    sd, grad = ObstacleField((obstacle,)).signed_distance_and_gradient(p)
+    sd_ref, grad_ref = per_kind_closed_form(obstacle, p)
+    np.testing.assert_array_equal(sd[:, 0], sd_ref)
+    np.testing.assert_allclose(grad[:, 0], grad_ref, rtol=0, atol=1e-15)
+
+
+def test_nearest_matches_a_brute_force_ranking(rng):
+    field = ObstacleField((BOX, SPHERE, CYLINDER, *empc_obstacles().obstacles))
+    p = rng.uniform(-5, 50, size=(40, 3))
+    sd, grad = field.signed_distance_and_gradient(p)
+    for k, sensing_range in ((3, 15.0), (8, 30.0), (12, math.inf), (0, 1.0)):
+        rel, dist, mask = field.nearest(p, k, sensing_range)
+        for i in range(len(p)):
+            order = sorted((sd[i, j], j) for j in range(field.n_obstacles)
+                           if sd[i, j] <= sensing_range)[:k]
+            n = len(order)
+            np.testing.assert_array_equal(mask[i], np.arange(k) < n)
+            np.testing.assert_array_equal(dist[i, :n], [sd[i, j] for _, j in order])
+            expected = np.reshape([-sd[i, j] * grad[i, j] for _, j in order], (n, 3))
+            np.testing.assert_array_equal(rel[i, :n], expected)
+            np.testing.assert_array_equal(dist[i, n:], 0.0)
+            np.testing.assert_array_equal(rel[i, n:], 0.0)
