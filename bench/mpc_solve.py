@@ -6,9 +6,10 @@ Prints, all measured in this one process:
   over every solve of the scenario-A MPC episodes (MPC re-solves every sample);
 - per scenario (A = ``empc_obstacle_free``, B = ``empc_obstacles``), the whole-run time of
   MPC and EMPC (median over ``--repeats`` interleaved repeats) and their ratio, split into
-  the environment's share and the policy's: each episode's actions are replayed open loop
-  through a fresh env with the same seed (the same trajectory, messages and metrics work,
-  no controller), so ``policy = run − replay``.
+  the policy's share (the time inside ``policy.act``) and the environment's (the rest:
+  ``env.step`` and ``env.local_views``); and per policy the CPU time and NLP
+  iterations per solve, the retries and the solves started without the compatibility
+  constraint (its pre-checks), from the first repeat.
 
 Times are wall clock and process CPU time (``time.process_time``): on a shared,
 oversubscribed machine the wall figure mostly measures the scheduler, the CPU figure what the
@@ -34,30 +35,23 @@ from auv_marl.baselines import make_policy
 SCENARIOS = {"A": "empc_obstacle_free", "B": "empc_obstacles"}
 
 
-def _timed_episode(scenario: str, policy: object) -> tuple[float, float, list, dict]:
-    """One seeded episode: (wall s, CPU s, the actions of every step, policy stats)."""
+def _timed_episode(scenario: str, policy: object) -> dict:
+    """One seeded episode: wall and CPU s of the whole run and of the time inside ``act``."""
     env = auv_marl.make_env(scenario)
     env.reset(seed=0)
     policy.reset(env, 0)
-    actions = []
+    act_wall = act_cpu = 0.0
     wall, cpu = time.perf_counter(), time.process_time()
     while env.agents:
-        step_actions = policy.act(env.local_views())
+        views = env.local_views()
+        acting, acting_cpu = time.perf_counter(), time.process_time()
+        step_actions = policy.act(views)
+        act_wall += time.perf_counter() - acting
+        act_cpu += time.process_time() - acting_cpu
         env.step(step_actions)
-        actions.append(step_actions)
-    return (time.perf_counter() - wall, time.process_time() - cpu, actions, policy.stats())
-
-
-def _replay(scenario: str, actions: list) -> tuple[float, float]:
-    """The environment's share of an episode: its actions replayed, views built as the
-    policies' run builds them (wall s, CPU s)."""
-    env = auv_marl.make_env(scenario)
-    env.reset(seed=0)
-    wall, cpu = time.perf_counter(), time.process_time()
-    for step_actions in actions:
-        env.local_views()
-        env.step(step_actions)
-    return time.perf_counter() - wall, time.process_time() - cpu
+    wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
+    return {"wall": wall, "cpu": cpu, "policy_wall": act_wall, "policy_cpu": act_cpu,
+            "env_wall": wall - act_wall, "env_cpu": cpu - act_cpu, "stats": policy.stats()}
 
 
 def _series(stats: dict, key: str) -> np.ndarray:
@@ -86,11 +80,8 @@ def main() -> None:
     for _ in range(args.repeats):
         for label in labels:
             for name in ("mpc", "empc"):
-                wall, cpu, actions, stats = _timed_episode(SCENARIOS[label],
-                                                           make_policy(name, **options))
-                env_wall, env_cpu = _replay(SCENARIOS[label], actions)
-                runs[label][name].append({"wall": wall, "cpu": cpu, "env_wall": env_wall,
-                                          "env_cpu": env_cpu, "stats": stats})
+                runs[label][name].append(_timed_episode(SCENARIOS[label],
+                                                        make_policy(name, **options)))
     if "A" in runs:
         mpc = runs["A"]["mpc"]
         wall = np.concatenate([_series(r["stats"], "solve_times_s") for r in mpc]) * 1e3
@@ -107,8 +98,11 @@ def main() -> None:
     for label, per in runs.items():
         solves = {n: sum(per[n][0]["stats"]["ocp_solves"].values()) for n in per}
         med = {n: {k: float(np.median([r[k] for r in per[n]]))
-                   for k in ("wall", "cpu", "env_wall", "env_cpu")} for n in per}
+                   for k in ("wall", "cpu", "env_wall", "env_cpu", "policy_wall", "policy_cpu")}
+               for n in per}
         ratios = [m["wall"] / e["wall"] for m, e in zip(per["mpc"], per["empc"])]
+        policy_ratios = [m["policy_wall"] / e["policy_wall"]
+                         for m, e in zip(per["mpc"], per["empc"])]
         print(f"scenario {label} ({SCENARIOS[label]}): OCP solves MPC {solves['mpc']}, "
               f"EMPC {solves['empc']} ({solves['mpc'] / max(solves['empc'], 1):.1f}x)")
         for kind, key in (("wall", "solve_times_s"), ("cpu", "solve_cpu_times_s")):
@@ -116,13 +110,24 @@ def main() -> None:
             solve = {n: float(np.median([_series(r["stats"], key).sum() for r in per[n]]))
                      for n in per}
             print(f"  {kind:4s} MPC {m[kind]:.2f} s (env {m['env_' + kind]:.2f}, policy "
-                  f"{m[kind] - m['env_' + kind]:.2f} of which solves {solve['mpc']:.2f}) / "
+                  f"{m['policy_' + kind]:.2f} of which solves {solve['mpc']:.2f}) / "
                   f"EMPC {e[kind]:.2f} s (env {e['env_' + kind]:.2f}, policy "
-                  f"{e[kind] - e['env_' + kind]:.2f} of which solves {solve['empc']:.2f}) = "
+                  f"{e['policy_' + kind]:.2f} of which solves {solve['empc']:.2f}) = "
                   f"{m[kind] / e[kind]:.2f}x whole run, "
-                  f"{(m[kind] - m['env_' + kind]) / (e[kind] - e['env_' + kind]):.1f}x policy")
+                  f"{m['policy_' + kind] / e['policy_' + kind]:.1f}x policy")
         print(f"  wall ratio per repeat {', '.join(f'{r:.2f}' for r in ratios)}x "
-              f"(median {np.median(ratios):.2f}x)")
+              f"(median {np.median(ratios):.2f}x); policy only "
+              f"{', '.join(f'{r:.1f}' for r in policy_ratios)}x "
+              f"(median {np.median(policy_ratios):.1f}x)")
+        for name in ("mpc", "empc"):  # per solve (one event: all its attempts), first repeat
+            stats = per[name][0]["stats"]
+            times = _series(stats, "solve_cpu_times_s") * 1e3
+            iters = _series(stats, "solve_iterations")
+            print(f"  {name:4s} per solve: cpu median {np.median(times):.2f} ms, mean "
+                  f"{np.mean(times):.2f} ms; iterations median {np.median(iters):.0f}, mean "
+                  f"{np.mean(iters):.1f}; retries {sum(stats['retries'].values())}, compatibility "
+                  f"dropped before solving {sum(stats['compat_conflicts'].values())}, failures "
+                  f"{sum(stats['failures'].values())}")
 
 
 if __name__ == "__main__":

@@ -33,11 +33,13 @@ function (``empc_assumed.TerminalRollout``).
 
 Solve and fallbacks: when the own assumed trajectory passes so close to a neighbour's that
 the compatibility ball cannot clear the collision margin at some stage
-(``empc_assumed.compatibility_conflicts``), the OCP is solved without the compatibility
-constraint from the start (counted in ``stats()["compat_conflicts"]``).  A failed solve (not
-converged or non-finite) is retried without the compatibility constraint, then from the
-terminal controller's rollout instead of the shifted plan, then by IPOPT on the same NLP
-(fatrop's backup; each retry counted in ``stats()["retries"]``); if all fail, the follower
+(``empc_assumed.compatibility_conflicts``), or so close to an obstacle that no point of the
+ball has clearance R_o (``obstacle_constraints.obstacle_conflicts``), the OCP with the
+compatibility constraint is infeasible and is solved without it from the start (counted in
+``stats()["compat_conflicts"]``).  A failed solve (not converged or non-finite) is retried
+without the compatibility constraint, then from the terminal controller's rollout instead of
+the shifted plan, then by IPOPT on the same NLP (fatrop's backup; each retry counted in
+``stats()["retries"]``); if all fail, the follower
 falls back to the shifted previous solution if one remains, else to the terminal controller;
 it is counted in ``stats()["failures"]`` and never raises.
 """
@@ -61,17 +63,29 @@ from auv_marl.baselines.empc_instance import (
     OFF_RADIUS,
     neighbor_blocks,
     neighbor_trajectories,
+    plan_changes,
     reference,
     warm_start,
 )
 from auv_marl.baselines.empc_ocp import FollowerOCP, OCPLayout, OCPWeights
 from auv_marl.baselines.messaging import PolicyChannel
-from auv_marl.baselines.obstacle_constraints import ObstacleParams, RangeMonitor, slots_for
+from auv_marl.baselines.obstacle_constraints import (
+    ObstacleParams,
+    RangeMonitor,
+    bounding_boxes,
+    obstacle_conflicts,
+    slots_for,
+)
 from auv_marl.baselines.policy import action_size, register_policy
 from auv_marl.baselines.triggers import DeviationTrigger, PeriodicTrigger
 
 _OCP_CACHE: dict[tuple, FollowerOCP] = {}
 _ROLLOUT_CACHE: dict[tuple, TerminalRollout] = {}
+
+
+def _norm(x: np.ndarray) -> float:
+    """‖x‖ of a 1-D array (the same arithmetic as ``np.linalg.norm``, without its overhead)."""
+    return math.sqrt(float(x.dot(x)))
 
 
 def check_kinematic_scenario(env: Any, who: str) -> None:
@@ -157,6 +171,7 @@ class EMPCPolicy:
         self.model, self.params = group.model, group.params_nominal
         self.slots = slots_for(spec.obstacles)
         self.obstacle_params = ObstacleParams(spec.obstacles, self.slots)
+        self.obstacle_boxes = bounding_boxes(spec.obstacles)
         layout = OCPLayout(n=self.n, dt=self.dt, n_neighbors=spec.n_followers, slots=self.slots)
         key = (layout, tuple(self.limits), self.safe, self.weights, self.max_iter,
                group.model.name, self.solver, self.jit)
@@ -229,25 +244,30 @@ class EMPCPolicy:
     def _control(self, agent: str, view: Any) -> tuple[np.ndarray, bool]:
         st = self._agents[agent]
         k = view.step
-        p_des, psi_d, u_des = reference(view, self.n, self.limits)
-        neighbors, nb_changed, st["seen"] = neighbor_trajectories(
-            view, self.channel.held(view.index + 1), self._spec.channels[0].name,
-            self._spec.leader_kind == "vehicle", st["seen"], self.neighbor_threshold)
-        eta = np.concatenate([view.position, [view.heading]])
-        idx = k - st["plan_step"]
-        deviation = math.inf
-        ref_moved = False
-        if st["plan"] is not None and idx <= self.n:
-            deviation = float(np.linalg.norm(eta - st["plan"][idx]))
-            ref_moved = float(np.linalg.norm(p_des[0] - st["ref"][min(idx, self.n)])) > \
-                self.neighbor_threshold
+        plans = self.channel.held(view.index + 1)
+        eta = np.array([*view.position, view.heading])
         near = st["in_range"](view.position)  # eq. (7)
         obstacles_changed = st["near"] is None or not np.array_equal(near, st["near"])
         st["near"] = near
-        fired = st["rule"].decide(k, deviation,
-                                  external=nb_changed or ref_moved or obstacles_changed)
+        idx = k - st["plan_step"]
+        if self.trigger_period is None:  # what the event rule watches (a periodic one: none)
+            nb_changed, st["seen"] = plan_changes(view, plans, st["seen"],
+                                                  self.neighbor_threshold)
+            deviation = math.inf
+            ref_moved = False
+            if st["plan"] is not None and idx <= self.n:
+                deviation = _norm(eta - st["plan"][idx])
+                ref_moved = _norm(view.desired_position - st["ref"][min(idx, self.n)]) > \
+                    self.neighbor_threshold
+            fired = st["rule"].decide(k, deviation,
+                                      external=nb_changed or ref_moved or obstacles_changed)
+        else:
+            fired = st["rule"].decide(k)
         if fired:
             st["trigger_steps"].append(k)
+            p_des, psi_d, u_des = reference(view, self.n, self.limits)
+            neighbors = neighbor_trajectories(view, plans, self._spec.channels[0].name,
+                                              self._spec.leader_kind == "vehicle")
             rollout = None
             if self.dual_mode and not any(near):
                 rollout = self._terminal_plan(view, eta, p_des, psi_d, neighbors)
@@ -261,8 +281,8 @@ class EMPCPolicy:
             idx = 0
         if not st["terminal"] and st["plan_u"] is not None and idx < self.n:
             return st["plan_u"][idx].copy(), fired
-        return terminal_control(eta, p_des[0], view.desired_velocity, psi_d, self.k_t,
-                                self.k_psi, self.limits), fired
+        return terminal_control(eta, view.desired_position, view.desired_velocity,
+                                view.leader_heading, self.k_t, self.k_psi, self.limits), fired
 
     def _terminal_plan(self, view: Any, eta: np.ndarray, p_des: np.ndarray, psi_d: float,
                        neighbors: list) -> np.ndarray | None:
@@ -307,9 +327,11 @@ class EMPCPolicy:
             "obstacles": self.obstacle_params(st["near"]),
         }
         compat_on = own is not None  # no own plan broadcast yet at the first solve
-        if compat_on and compatibility_conflicts(
-                own_pos, [t for t, _, _ in nb.trajectories], nb.nb_margin, compat):
-            compat_on = False  # eq. (35) and (39) exclude each other: skip a doomed solve
+        if compat_on and (compatibility_conflicts(
+                own_pos, [t for t, _, _ in nb.trajectories], nb.nb_margin, compat)
+                or obstacle_conflicts(self._spec.obstacles, own_pos, self.safe, compat,
+                                      self.obstacle_boxes)):
+            compat_on = False  # eq. (35) excludes eq. (39) or (41): skip a doomed solve
             st["compat_conflicts"] += 1
         if own is None:
             guess_x, guess_u = self.rollout.assumed(None, 0, p_des, v_d, psi_d, start=eta)
@@ -336,10 +358,11 @@ class EMPCPolicy:
                 yield OFF_RADIUS, warm, True
 
         iterations = 0
+        params, compat_at = self.layout.pack(values), self.layout.spans["compat"][0]
         for attempt, (radius, guess, backup) in enumerate(attempts()):
-            values["compat"] = np.array([radius])
+            params[compat_at] = radius
             duals = st["duals"] if attempt == 0 and compat_on else None
-            ok, w, info = ocp.solve(self.layout.pack(values), guess, duals=duals, backup=backup)
+            ok, w, info = ocp.solve(params, guess, duals=duals, backup=backup)
             iterations += info["iterations"]
             st["retries"] += attempt > 0
             if ok:

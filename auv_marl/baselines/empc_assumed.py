@@ -130,14 +130,15 @@ def bound_compatibility(eta: np.ndarray, p_d: np.ndarray, psi_d: float, own: np.
     """
     if not neighbors:
         return floor
-    phis = [phi for _, _, phi in neighbors]
-    phi_i = min(phis)
-    err = float(np.sum((eta[:3] - p_d) ** 2)) * weights.position
+    phi_i = min(phi for _, _, phi in neighbors)
+    pos_err = eta[:3] - p_d
+    err = float(np.add.reduce(pos_err * pos_err)) * weights.position
     form, denom = 0.0, 0.0
     for traj, d_ij, phi in neighbors:
         rel = own[0] - traj[0] - d_ij
         form += weights.formation * float(rel @ rel)
-        e_ij = float(np.max(np.linalg.norm(traj - own - d_ij, axis=1)))
+        gap = traj - own - d_ij
+        e_ij = float(np.max(np.sqrt(np.add.reduce(gap * gap, axis=1))))
         denom += weights.formation * (2 * e_ij + 3 * max(phi, 0.0))
     psi_i = math.inf if denom <= 0 else theta * (err + form) / ((horizon - dt) * denom)
     return max(floor, min(phi_i, psi_i))
@@ -154,7 +155,7 @@ def compatibility_conflicts(own: np.ndarray, neighbors: list, margins: np.ndarra
     eq. (35) and eq. (39), so the OCP with the compatibility constraint is infeasible.
     """
     for traj, margin in zip(neighbors, margins):
-        gap = np.linalg.norm(own[1:] - traj[1:], axis=1)
-        if float(np.min(gap)) + radius < margin:
+        gap = own[1:] - traj[1:]
+        if float(np.min(np.sqrt(np.add.reduce(gap * gap, axis=1)))) + radius < margin:
             return True
     return False

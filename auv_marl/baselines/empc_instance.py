@@ -26,19 +26,54 @@ def reference(view: Any, n: int, limits: np.ndarray) -> tuple[np.ndarray, float,
 
     p_d(t + m T_p) = p_d(t) + m T_p ṗ_d (the leader estimate + δ_i, extrapolated at its
     velocity); ψ_d = the leader's heading; u_d = ṗ_d in the ψ_d body frame, r_d = 0, clipped.
+    So p_d[0] is ``view.desired_position`` and ψ_d ``view.leader_heading``.
     """
-    m = np.arange(n + 1)[:, None] * view.dt
-    p_des = view.desired_position + view.desired_velocity * m
+    v = view.desired_velocity
+    p_des = view.desired_position + v * (np.arange(n + 1)[:, None] * view.dt)
     psi_d = view.leader_heading
     c, s = math.cos(psi_d), math.sin(psi_d)
-    v = view.desired_velocity
-    body = np.array([c * v[0] + s * v[1], -s * v[0] + c * v[1], v[2], 0.0])
-    return p_des, psi_d, np.tile(np.clip(body, -limits, limits), (n, 1))
+    vx, vy, vz = float(v[0]), float(v[1]), float(v[2])
+    body = np.array([c * vx + s * vy, -s * vx + c * vy, vz, 0.0])
+    u_d = np.minimum(np.maximum(body, -limits), limits)
+    return p_des, psi_d, np.repeat(u_d[None, :], n, axis=0)
 
 
-def neighbor_trajectories(view: Any, plans: Any, state_channel: str, leader_is_vehicle: bool,
-                          seen: dict, threshold: float) -> tuple[list, bool, dict]:
-    """The neighbours' assumed trajectories as this follower holds them; did a plan change?
+def plan_changes(view: Any, plans: Any, seen: dict, threshold: float) -> tuple[bool, dict]:
+    """Did a newly received neighbour plan move by more than ``threshold``?
+
+    Args:
+        view: The follower's LocalView.
+        plans: Its held plan messages (``PolicyChannel.held``): N+1 positions per sender.
+        seen: sender → (step sent, plan) of the plans already seen.
+        threshold: [m] A newly received plan counts as changed if it is the sender's first
+            or moved by more than this from the one held before (both aligned to now).
+
+    Returns:
+        (changed, the updated ``seen``; the same object if no new plan arrived).
+    """
+    n1 = plans.payload.shape[1] // 3
+    changed, updated = False, None
+    for k, (j, age, valid) in enumerate(zip(plans.senders.tolist(), plans.age_steps.tolist(),
+                                            plans.valid.tolist())):
+        sent = view.step - age
+        previous = seen.get(j)
+        if not valid or j == 0 or (previous is not None and previous[0] == sent):
+            continue
+        plan = plans.payload[k].reshape(n1, 3)
+        if previous is None:
+            changed = True
+        else:
+            moved = align_plan(plan, age, view.dt) - align_plan(
+                previous[1], view.step - previous[0], view.dt)
+            changed |= float(np.max(np.sqrt(np.sum(moved * moved, axis=1)))) > threshold
+        updated = dict(seen) if updated is None else updated
+        updated[j] = (sent, plan)
+    return changed, seen if updated is None else updated
+
+
+def neighbor_trajectories(view: Any, plans: Any, state_channel: str,
+                          leader_is_vehicle: bool) -> list:
+    """The neighbours' assumed trajectories as this follower holds them.
 
     Args:
         view: The follower's LocalView.
@@ -47,42 +82,33 @@ def neighbor_trajectories(view: Any, plans: Any, state_channel: str, leader_is_v
             neighbour's plan until its first plan arrives.
         leader_is_vehicle: Whether the leader is a vehicle (then its constant-velocity
             prediction from the leader estimate is an assumed trajectory; it sends no plan).
-        seen: sender → (step sent, plan) of the plans already seen.
-        threshold: A newly received plan counts as changed if it moved by more than this [m]
-            from the one held before (both aligned to now).
 
     Returns:
-        ([(node, (N+1, 3))], changed, the updated ``seen``).  Received plans are aligned by
-        their age and extended at constant velocity (``align_plan``); a neighbour with only a
-        state message is extrapolated at its velocity.
+        [(node, (N+1, 3))]: received plans aligned by their age and extended at constant
+        velocity (``align_plan``); a neighbour with only a state message is extrapolated at
+        its velocity.
     """
     n1 = plans.payload.shape[1] // 3
     m = np.arange(n1)[:, None] * view.dt
-    out, changed, seen = [], False, dict(seen)
+    out = []
     if view.leader_known and leader_is_vehicle:
         out.append((0, view.leader_position + view.leader_velocity * m))
-    states = view.messages[state_channel]
-    by_sender = {int(j): k for k, j in enumerate(states.senders)}
-    for k, j in enumerate(int(j) for j in plans.senders):
+    states = None
+    for k, j in enumerate(plans.senders.tolist()):
         if j == 0:
             continue
         if plans.valid[k]:
             plan = plans.payload[k].reshape(n1, 3)
-            traj = align_plan(plan, int(plans.age_steps[k]), view.dt)
-            sent = view.step - int(plans.age_steps[k])
-            previous = seen.get(j)
-            if previous is None or previous[0] != sent:
-                if previous is None or np.max(np.linalg.norm(
-                        traj - align_plan(previous[1], view.step - previous[0], view.dt),
-                        axis=1)) > threshold:
-                    changed = True
-                seen[j] = (sent, plan)
-            out.append((j, traj))
-        elif j in by_sender and states.valid[by_sender[j]]:
+            out.append((j, align_plan(plan, int(plans.age_steps[k]), view.dt)))
+            continue
+        if states is None:
+            states = view.messages[state_channel]
+            by_sender = {int(i): r for r, i in enumerate(states.senders)}
+        if j in by_sender and states.valid[by_sender[j]]:
             msg = states.payload[by_sender[j]]
             age = states.age_steps[by_sender[j]] * view.dt
             out.append((j, msg[:3] + msg[5:8] * (m + age)))
-    return out, changed, seen
+    return out
 
 
 @dataclass(frozen=True)
@@ -127,15 +153,18 @@ def neighbor_blocks(neighbors: list, own: np.ndarray, position: np.ndarray,
     neighbour already inside R_o + φ_ij does not make the first stage infeasible.
     """
     n1 = own.shape[0]
-    p_nb = np.tile(position[:, None], (1, n1 * slots)) + OFF_RADIUS
+    p_nb = np.empty((3, n1 * slots))
+    p_nb[:] = (position + OFF_RADIUS)[:, None]
     d_nb, nb_form = np.zeros((3, slots)), np.zeros(slots)
     margin = np.full(slots, float(safe))
     trajectories = []
     for slot, (j, traj) in enumerate(neighbors[:slots]):
         p_nb[:, slot * n1:(slot + 1) * n1] = traj.T
-        phi = 0.5 * (float(np.min(np.linalg.norm(traj - own, axis=1))) - safe)
-        now = float(np.linalg.norm(traj[1] - position))
-        extra = margin_cap if j == 0 else float(np.clip(phi, 0.0, margin_cap))
+        gap = traj - own
+        phi = 0.5 * (float(np.min(np.sqrt(np.sum(gap * gap, axis=1)))) - safe)
+        step = traj[1] - position
+        now = math.sqrt(float(step.dot(step)))
+        extra = margin_cap if j == 0 else min(max(phi, 0.0), margin_cap)
         margin[slot] = min(safe + extra, max(safe, now - 0.25))
         if j > 0:
             d_nb[:, slot] = offset - follower_offsets[j - 1]

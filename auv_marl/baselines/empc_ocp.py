@@ -49,6 +49,7 @@ Constraints (g):
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
 
 import casadi as ca
@@ -99,7 +100,17 @@ class OCPLayout:
             "obstacles": (self.slots.param_size,),
         }
 
-    @property
+    @cached_property
+    def spans(self) -> dict[str, tuple[int, int, tuple[int, ...]]]:
+        """Parameter blocks name → (start, stop, shape) in the parameter vector."""
+        out, i = {}, 0
+        for name, shape in self.blocks().items():
+            size = int(np.prod(shape))
+            out[name] = (i, i + size, shape)
+            i += size
+        return out
+
+    @cached_property
     def n_params(self) -> int:
         """Length of the parameter vector."""
         return int(sum(np.prod(s) for s in self.blocks().values()))
@@ -110,14 +121,14 @@ class OCPLayout:
         ``out``: an (n_params,) array to fill in place (returned); a new one if omitted.
         """
         out = np.empty(self.n_params) if out is None else out
-        i = 0
-        for name, shape in self.blocks().items():
+        for name, (start, stop, shape) in self.spans.items():
             value = np.asarray(values[name], dtype=float)
             if value.shape != shape:
                 raise ValueError(f"OCP parameter {name!r}: shape {value.shape}, expected {shape}")
-            size = value.size
-            out[i:i + size] = value.T.reshape(-1) if value.ndim == 2 else value
-            i += size
+            if len(shape) == 2:  # column-major: the block's columns one after the other
+                out[start:stop].reshape(shape[1], shape[0])[...] = value.T
+            else:
+                out[start:stop] = value
         return out
 
     def unpack_symbols(self, p: Any) -> dict[str, Any]:

@@ -10,6 +10,12 @@ the pure ``comm.channel_step`` with its own seeded RNG, and counts every transmi
 Call ``reset(seed)`` at the policy's reset, then ``step(step_index, transmit, payloads,
 positions)`` exactly once per env step (consecutive step indices), then read
 ``held(receiver)``.
+
+A step in which nothing is sent and nothing is in flight, on a channel whose loss model has
+no state (``NoLoss``), leaves the channel state unchanged, so :meth:`PolicyChannel.step`
+skips ``channel_step`` there (its noise is still drawn, so the random stream is the same);
+tested against ``channel_step`` on every step.  The graph is static: each receiver's senders
+and weights are computed once.
 """
 
 from __future__ import annotations
@@ -26,6 +32,7 @@ from auv_marl.comm import (
     init_channel_state,
     sample_channel_noise,
 )
+from auv_marl.comm.loss import NoLoss
 
 
 @dataclasses.dataclass(frozen=True)
@@ -78,12 +85,22 @@ class PolicyChannel:
         self._rng = np.random.default_rng(0)
         self.state: ChannelState = init_channel_state(self.spec, self.n_nodes, np, dt=self.dt)
         self._step = -1
+        self._in_flight = False
+        self._stateless_loss = isinstance(self.spec.loss, NoLoss)
+        graph = self.spec.graph
+        self._senders = [np.asarray(graph.in_neighbors(node), dtype=int)
+                         for node in range(self.n_nodes)]
+        self._weights = [np.array([graph.pinning[node - 1] if j == 0
+                                   else graph.adjacency[node - 1, j - 1] for j in senders],
+                                  dtype=float)
+                         for node, senders in enumerate(self._senders)]
 
     def reset(self, seed: int | None) -> None:
         """Empty the channel and reseed its loss/delay randomness."""
         self._rng = np.random.default_rng(None if seed is None else seed + 7919)
         self.state = init_channel_state(self.spec, self.n_nodes, np, dt=self.dt)
         self._step = -1
+        self._in_flight = False
 
     def step(
         self, step_index: int, transmit: np.ndarray, payloads: np.ndarray, positions: np.ndarray
@@ -102,36 +119,50 @@ class PolicyChannel:
                 f"PolicyChannel {self.spec.name!r}: step {step_index} after step {self._step}; "
                 "call step() once per env step with consecutive indices"
             )
+        transmit = np.asarray(transmit, bool)
         noise = sample_channel_noise(self._rng, self.n_nodes)
+        if self._stateless_loss and not self._in_flight and not transmit.any():
+            # channel_step would return an equal state (module docstring); it would also
+            # have checked the shapes.
+            shapes = {"transmit": (transmit.shape, (self.n_nodes,)),
+                      "payloads": (np.shape(payloads), (self.n_nodes, self.spec.payload_dim)),
+                      "positions": (np.shape(positions), (self.n_nodes, 3))}
+            for what, (got, expected) in shapes.items():
+                if got != expected:
+                    raise ValueError(f"PolicyChannel {self.spec.name!r}: {what} has shape "
+                                     f"{got}, expected {expected}")
+            self._step = step_index
+            return
         self.state = channel_step(
             self.spec,
             self.state,
             step_index,
             self.dt,
-            np.asarray(transmit, bool),
+            transmit,
             np.asarray(payloads, float),
             np.asarray(positions, float),
             noise,
             np,
         )
         self._step = step_index
+        self._in_flight = bool((self.state.flight_send_step >= 0).any())
 
     def held(self, receiver_node: int) -> HeldMessages:
         """Messages held by node ``receiver_node`` (follower i is node i + 1)."""
-        graph = self.spec.graph
-        senders = np.asarray(graph.in_neighbors(receiver_node), dtype=int)
-        sent = np.asarray(self.state.held_send_step[receiver_node, senders])
+        if not 0 <= receiver_node < self.n_nodes:
+            raise ValueError(
+                f"PolicyChannel {self.spec.name!r}: receiver node {receiver_node} out of "
+                f"range 0..{self.n_nodes - 1}"
+            )
+        senders = self._senders[receiver_node]
+        sent = self.state.held_send_step[receiver_node, senders]
         got = sent >= 0
-        i = receiver_node - 1
-        weights = np.array(
-            [graph.pinning[i] if j == 0 else graph.adjacency[i, j - 1] for j in senders]
-        )
         return HeldMessages(
-            senders=senders,
-            payload=np.asarray(self.state.held_payload[receiver_node, senders]),
-            age_steps=np.where(got, self._step - sent, 0),
+            senders=senders.copy(),
+            payload=self.state.held_payload[receiver_node, senders],
+            age_steps=(self._step - sent) * got,
             valid=got,
-            weights=weights,
+            weights=self._weights[receiver_node].copy(),
         )
 
     @property

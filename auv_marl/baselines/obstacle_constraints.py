@@ -174,6 +174,49 @@ def obstacle_params(field: Any, slots: ObstacleSlots, position: np.ndarray,
     return ObstacleParams(field, slots)(sd <= horizon_h)
 
 
+def bounding_boxes(field: Any) -> tuple[np.ndarray, np.ndarray]:
+    """Each obstacle's axis-aligned bounding box: centres (K, 3), half extents (K, 3)."""
+    cylinder_mid = 0.5 * (field.cylinder_z_min + field.cylinder_z_max)
+    cylinder_half = 0.5 * (field.cylinder_z_max - field.cylinder_z_min)
+    radii = field.cylinder_radii
+    centres = np.concatenate([
+        field.sphere_centers, np.column_stack([field.cylinder_centers_xy, cylinder_mid]),
+        field.box_centers]).reshape(-1, 3)
+    halves = np.concatenate([
+        np.repeat(field.sphere_radii[:, None], 3, axis=1),
+        np.column_stack([radii, radii, cylinder_half]), field.box_half_extents]).reshape(-1, 3)
+    return centres, halves
+
+
+def obstacle_conflicts(field: Any, own: np.ndarray, safe: float, radius: float,
+                       boxes: tuple[np.ndarray, np.ndarray] | None = None) -> bool:
+    """Whether the compatibility constraint and the obstacle constraints exclude each other.
+
+    ``own`` (N+1, 3): the own assumed trajectory p̂_i; ``radius``: the compatibility radius of
+    eq. (35), which binds at stages k ≥ 1.  The field's signed distances are exact, hence
+    1-Lipschitz: every p with ‖p − p̂_i,k‖ ≤ radius has clearance ≤ sd_o(p̂_i,k) + radius.  If
+    that is < R_o for some obstacle o and stage k, no such p has clearance ≥ R_o, so none
+    satisfies c_o(p) ≥ 0 (which implies clearance ≥ R_o, module docstring): the OCP with the
+    compatibility constraint is infeasible.  Every obstacle counts, in range h or not: the
+    constraint of each is in the NLP.
+
+    ``boxes`` (``bounding_boxes(field)``): skip the exact signed distances when every stage
+    outside every bounding box is ≥ R_o − radius from it (the distance to a box bounds the
+    distance to what it contains from below) and no stage is inside one; same answer.
+    """
+    if not field.n_obstacles:
+        return False
+    points = np.asarray(own, dtype=float)[1:]
+    if boxes is not None:
+        gap = np.abs(points[:, None, :] - boxes[0][None]) - boxes[1][None]
+        inside = np.all(gap <= 0.0, axis=-1)
+        to_box = np.sqrt(np.sum(np.maximum(gap, 0.0) ** 2, axis=-1))
+        if not inside.any() and float(np.min(to_box)) + radius >= safe:
+            return False
+    sd = field.signed_distance(points)
+    return bool(float(np.min(sd)) + radius < safe)
+
+
 class RangeMonitor:
     """Which obstacles are within h of a moving point (eq. 7), without an SDF call per step.
 

@@ -6,10 +6,10 @@ see ``backstepping.unbounded_env`` — and ``backstepping_saturated``) one seede
 and these metrics are reported (JSON: ``scenario → policy → metric``):
 
 - ``ocp_solves`` (per follower), ``failures``, ``wall_time_s`` (whole run),
-- for ``empc`` and ``mpc``: ``env_wall_time_s``, the same loop with the run's actions
-  replayed and no controller (the environment's share of ``wall_time_s``); for ``empc``:
-  ``mpc_over_empc`` = MPC/EMPC ratios of ``ocp_solves``, ``wall_time`` and ``policy_time``
-  (wall time minus the environment's share),
+- ``policy_wall_time_s``: the time spent inside ``policy.act`` (the policy's share of
+  ``wall_time_s``), and ``env_wall_time_s`` = the rest (environment step, views, the metric
+  bookkeeping of this loop); for ``empc``: ``mpc_over_empc`` = MPC/EMPC ratios of
+  ``ocp_solves``, ``wall_time`` and ``policy_time``,
 - ``path_length`` (sum over followers, m) and ``path_length_per_agent``,
 - ``formation_rmse`` — RMS formation error over t ≥ ``SETTLE_S`` (after convergence),
 - ``convergence_time_s`` (env metric: error < 0.5 m for good), ``min_obstacle_clearance``,
@@ -39,13 +39,8 @@ TARGET_TOL_M = 1.0
 PAPER_BOUNDS = np.array([2.0, 2.0, 2.0, 1.0])
 
 
-def _episode(scenario: str, policy_name: str, seed: int, steps: int | None,
-             replay: list | None = None) -> dict[str, Any]:
-    """One seeded episode and its metrics.
-
-    ``replay``: actions to apply instead of the policy's (the same loop, the views built but
-    unused: the environment's share of the run that produced them).
-    """
+def _episode(scenario: str, policy_name: str, seed: int, steps: int | None) -> dict[str, Any]:
+    """One seeded episode and its metrics."""
     import auv_marl
     import auv_marl.baselines.backstepping as bs
     import auv_marl.baselines.empc  # noqa: F401  (registers empc, mpc)
@@ -59,15 +54,16 @@ def _episode(scenario: str, policy_name: str, seed: int, steps: int | None,
     registered, params = VARIANTS.get(policy_name, (policy_name, {}))
     policy = make_policy(registered, **params)
     env.reset(seed=seed)
-    if replay is None:
-        policy.reset(env, seed)
-    errors, positions, speeds, times, applied_actions = [], [], [], [], []
+    policy.reset(env, seed)
+    errors, positions, speeds, times = [], [], [], []
     violations = 0
+    policy_wall = 0.0
     start = time.perf_counter()
     while env.agents:
         views = env.local_views()
-        actions = policy.act(views) if replay is None else replay[len(applied_actions)]
-        applied_actions.append(actions)
+        acting = time.perf_counter()
+        actions = policy.act(views)
+        policy_wall += time.perf_counter() - acting
         _, _, _, _, infos = env.step(actions)
         applied = np.concatenate(env.core_state.applied)
         violations += int(np.sum(np.any(np.abs(applied) > PAPER_BOUNDS + 1e-9, axis=1)))
@@ -82,13 +78,15 @@ def _episode(scenario: str, policy_name: str, seed: int, steps: int | None,
     errors = np.asarray(errors)
     t = np.asarray(times)
     late = errors[t >= SETTLE_S]
-    stats = policy.stats() if replay is None else {}
+    stats = policy.stats()
     solves = stats.get("ocp_solves", {a: 0 for a in env.spec_core.agent_names})
     return {
         "ocp_solves": solves,
         "failures": stats.get("failures", {}),
         "triggers": stats.get("trigger_steps", {}),
         "wall_time_s": wall,
+        "policy_wall_time_s": policy_wall,
+        "env_wall_time_s": wall - policy_wall,
         "path_length": float(sum(metrics["path_length"].values())),
         "path_length_per_agent": metrics["path_length"],
         "formation_rmse": float(np.sqrt(np.mean(late**2))) if late.size else math.nan,
@@ -99,7 +97,6 @@ def _episode(scenario: str, policy_name: str, seed: int, steps: int | None,
         "speed_violations": violations,
         "reached_target": bool(errors[-1].max() <= TARGET_TOL_M),
         "_series": {"t": t, "positions": np.asarray(positions), "speeds": np.asarray(speeds)},
-        "_actions": applied_actions,
     }
 
 
@@ -111,23 +108,17 @@ def reproduce(quick: bool = False, plots_dir: str | None = None, seed: int = 0) 
         result[label] = {}
         for name in POLICIES:
             result[label][name] = _episode(scenario, name, seed, steps)
-        per = result[label]
-        for name in ("empc", "mpc"):  # the environment's share of the run
-            per[name]["env_wall_time_s"] = _episode(scenario, name, seed, steps,
-                                                    replay=per[name]["_actions"])["wall_time_s"]
-        e, m = per["empc"], per["mpc"]
+        e, m = result[label]["empc"], result[label]["mpc"]
         e["mpc_over_empc"] = {
             "ocp_solves": sum(m["ocp_solves"].values()) / max(sum(e["ocp_solves"].values()), 1),
-            "wall_time": m["wall_time_s"] / max(e["wall_time_s"], 1e-9),
-            "policy_time": (m["wall_time_s"] - m["env_wall_time_s"])
-            / max(e["wall_time_s"] - e["env_wall_time_s"], 1e-9),
+            "wall_time": m["wall_time_s"] / e["wall_time_s"],
+            "policy_time": m["policy_wall_time_s"] / e["policy_wall_time_s"],
         }
     if plots_dir is not None:
         _plots(result, plots_dir)
     for per in result.values():
         for metrics in per.values():
             metrics.pop("_series", None)
-            metrics.pop("_actions", None)
     return result
 
 
@@ -179,8 +170,9 @@ def format_report(result: dict) -> str:
         e, mp = per["empc"], per["mpc"]
         ratio = e["mpc_over_empc"]
         lines.append(f"MPC/EMPC: OCP solves {ratio['ocp_solves']:.2f}x, wall time "
-                     f"{ratio['wall_time']:.2f}x; environment alone (the run's actions "
-                     f"replayed) {mp['env_wall_time_s']:.2f} s / {e['env_wall_time_s']:.2f} s, "
-                     f"policy time {ratio['policy_time']:.2f}x")
+                     f"{ratio['wall_time']:.2f}x, policy time (inside act) "
+                     f"{ratio['policy_time']:.2f}x ({mp['policy_wall_time_s']:.2f} s / "
+                     f"{e['policy_wall_time_s']:.2f} s; the rest, environment: "
+                     f"{mp['env_wall_time_s']:.2f} s / {e['env_wall_time_s']:.2f} s)")
         lines.append("")
     return "\n".join(lines)

@@ -1,5 +1,9 @@
 """EMPC/MPC (SPEC §1) on shortened runs: converge, fewer solves, shim parity, constraints,
-the stage-structured OCP (fatrop = IPOPT), dual mode and the failure fallback."""
+the stage-structured OCP (fatrop = IPOPT), dual mode, the failure fallback and its pre-checks,
+and the plan channel (``messaging.PolicyChannel``) against the plain channel transition."""
+
+import dataclasses
+from types import SimpleNamespace
 
 import casadi as ca
 import numpy as np
@@ -7,7 +11,7 @@ import pytest
 
 import auv_marl
 import auv_marl.baselines.empc  # noqa: F401
-from auv_marl.baselines import make_policy
+from auv_marl.baselines import make_policy, messaging
 from auv_marl.baselines.casadi_ns import BufferedFunction, casadi_model_rhs
 from auv_marl.baselines.empc_assumed import (
     TerminalRollout,
@@ -15,24 +19,35 @@ from auv_marl.baselines.empc_assumed import (
     terminal_control,
 )
 from auv_marl.baselines.empc_ocp import FollowerOCP, OCPLayout, OCPWeights
+from auv_marl.baselines.messaging import PolicyChannel
 from auv_marl.baselines.obstacle_constraints import (
+    ObstacleParams,
     ObstacleSlots,
     RangeMonitor,
+    bounding_boxes,
+    obstacle_conflicts,
     obstacle_params,
     obstacle_values,
     slots_for,
 )
 from auv_marl.cli import run_episode
+from auv_marl.comm import ChannelSpec, channel_step, init_channel_state, sample_channel_noise
+from auv_marl.comm.delay import FixedDelay, NoDelay
+from auv_marl.comm.graph import Graph
+from auv_marl.comm.loss import BernoulliLoss, NoLoss
 from auv_marl.dynamics import get_model
+from auv_marl.world.obstacles import make_obstacles
 
 STEPS = 40
 SHORT = {"horizon_steps": 10, "max_iter": 60}
 SETTLE_STEPS = 80  # t ≥ 8 s: "after convergence" (evaluation/reproduce_empc.SETTLE_S)
 
 
-def _small_ocp(solver, n=6):
+def _small_ocp(solver, n=6, field=None):
+    """A small OCP instance; ``field``: an ObstacleField whose obstacles get slots (active)."""
     model = get_model("kinematic_auv")
-    layout = OCPLayout(n=n, dt=0.1, n_neighbors=1)
+    slots = ObstacleSlots() if field is None else slots_for(field)
+    layout = OCPLayout(n=n, dt=0.1, n_neighbors=1, slots=slots)
     ocp = FollowerOCP(model, model.presets["empc"], layout, np.array([2.0, 2.0, 2.0, 1.0]), 1.0,
                       OCPWeights(), solver=solver, tol=1e-6)
     m = np.arange(n + 1)[:, None] * 0.1
@@ -45,7 +60,8 @@ def _small_ocp(solver, n=6):
         "p_nb": (p_des + np.array([0.0, 1.2, 0.0])).T, "d_nb": np.zeros((3, 1)),
         "nb_form": np.zeros(1), "nb_margin": np.array([1.0]),
         "p_own": np.tile([0.0, 0.0, 0.0], (n + 1, 1)).T, "compat": np.array([1e3]),
-        "obstacles": np.zeros(0),
+        "obstacles": (np.zeros(0) if field is None else
+                      ObstacleParams(field, slots)(np.ones(field.n_obstacles, dtype=bool))),
     }
     xs = np.tile(values["x0"], (n + 1, 1))
     us = np.zeros((n, 4))
@@ -105,6 +121,88 @@ def test_compatibility_conflict_means_the_ocp_is_infeasible():
         trial[at["compat"]] = 0.4
         ok, _, _ = ocp.solve(trial, guess)
         assert ok is not conflict
+
+
+def test_obstacle_conflict_means_the_ocp_is_infeasible():
+    """The second pre-check is sound too: an own assumed trajectory whose compatibility ball
+    lies inside an R_o-inflated obstacle at some stage makes the OCP unsolvable with eq. (35);
+    the OCP's own optimum (which clears the obstacle) reports no conflict and solves."""
+    m = np.arange(7)[:, None] * 0.1
+    reference = np.array([1.0, 0.5, 0.2]) + np.array([1.0, 1.0, 0.5]) * m  # _small_ocp's p_d
+    field = make_obstacles([{"type": "sphere", "center": tuple(reference[3] + [0.0, -0.3, 0.0]),
+                             "radius": 0.3}])
+    ocp, params, guess = _small_ocp("fatrop", field=field)
+    blocks = ocp.layout.blocks()
+    offsets = np.cumsum([0] + [int(np.prod(b)) for b in blocks.values()])
+    at = dict(zip(blocks, offsets[:-1]))
+    ok, w, _ = ocp.solve(params, guess)  # compatibility off
+    assert ok
+    plan = ocp.split(w)[0][:, :3]
+    assert np.min(field.signed_distance(plan[1:])) >= 1.0 - 1e-4
+    for own, conflict in ((reference, True), (plan, False)):
+        assert obstacle_conflicts(field, own, 1.0, 0.4) is conflict
+        trial = params.copy()
+        trial[at["p_own"]:at["p_own"] + own.size] = own.reshape(-1)
+        trial[at["compat"]] = 0.4
+        ok, _, _ = ocp.solve(trial, guess)
+        assert ok is not conflict
+    assert not obstacle_conflicts(make_obstacles([]), reference, 1.0, 0.4)
+
+
+def test_obstacle_conflict_prefilter_gives_the_exact_answer():
+    """The bounding-box shortcut of ``obstacle_conflicts`` never changes its answer (random
+    trajectories around scenario B's obstacles, with and without conflicts)."""
+    field = auv_marl.make_env("empc_obstacles").spec_core.obstacles
+    boxes = bounding_boxes(field)
+    rng = np.random.default_rng(5)
+    answers = []
+    for _ in range(300):
+        o = rng.integers(len(boxes[0]))  # around one obstacle's bounding box, ± 3 m
+        start = boxes[0][o] + rng.uniform(-1.0, 1.0, 3) * (boxes[1][o] + 3.0)
+        own = start + np.cumsum(rng.normal(scale=0.2, size=(21, 3)), axis=0)
+        radius = float(rng.uniform(0.0, 1.5))
+        exact = obstacle_conflicts(field, own, 1.0, radius)
+        assert obstacle_conflicts(field, own, 1.0, radius, boxes) is exact
+        answers.append(exact)
+    assert 0.2 < np.mean(answers) < 0.8
+
+
+@pytest.mark.parametrize("delay, loss", [(NoDelay(), NoLoss()), (FixedDelay(2), NoLoss()),
+                                         (FixedDelay(1), BernoulliLoss(0.3))])
+def test_plan_channel_equals_channel_step_on_every_step(delay, loss, monkeypatch):
+    """``PolicyChannel`` (the EMPC plan channel) skips ``channel_step`` only where it would
+    change nothing: its state equals a plain ``channel_step`` loop with the same noise at
+    every step, with and without delays (messages in flight) and losses."""
+    graph = Graph.complete(2, pinned=(1, 2))
+    spec = ChannelSpec("state", graph, payload_dim=4, delay=delay, loss=loss)
+    env = SimpleNamespace(spec_core=SimpleNamespace(channels=[spec], dt=0.1, n_followers=2))
+    channel = PolicyChannel(env, 6, name="plans")
+    channel.reset(3)
+    calls = []
+
+    def counted(*args):
+        calls.append(args[2])
+        return channel_step(*args)
+
+    monkeypatch.setattr(messaging, "channel_step", counted)
+    plain = dataclasses.replace(spec, name="plans", payload_dim=6)
+    state, rng = init_channel_state(plain, 3, np, dt=0.1), np.random.default_rng(3 + 7919)
+    traffic = np.random.default_rng(0)
+    for k in range(100):
+        transmit = traffic.random(3) < 0.05
+        payloads, positions = traffic.normal(size=(3, 6)), traffic.normal(size=(3, 3))
+        channel.step(k, transmit, payloads, positions)
+        state = channel_step(plain, state, k, 0.1, transmit, payloads, positions,
+                             sample_channel_noise(rng, 3), np)
+        for f in dataclasses.fields(state):
+            assert np.array_equal(getattr(channel.state, f.name), getattr(state, f.name)), (k, f)
+        held = channel.held(1)
+        assert np.array_equal(held.senders, [0, 2])
+        assert np.array_equal(held.payload, state.held_payload[1, [0, 2]])
+        assert np.array_equal(held.valid, state.held_send_step[1, [0, 2]] >= 0)
+    skipped = 100 - len(calls)
+    assert 100 - skipped >= 10  # and the channel did carry traffic
+    assert (skipped > 10) if isinstance(loss, NoLoss) else (skipped == 0)
 
 
 def test_terminal_rollout_matches_a_numpy_rk4_loop():
@@ -325,7 +423,9 @@ def test_reproduce_quick_has_issue_keys():
         assert set(ratios) == {"ocp_solves", "wall_time", "policy_time"}
         for policy in ("empc", "mpc"):
             run = result[scenario][policy]
-            assert 0 < run["env_wall_time_s"] < run["wall_time_s"]
+            assert 0 < run["policy_wall_time_s"] < run["wall_time_s"]
+            assert run["env_wall_time_s"] == pytest.approx(
+                run["wall_time_s"] - run["policy_wall_time_s"])
     assert "Scenario B" in format_report(result)
 
 
