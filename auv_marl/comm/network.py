@@ -66,6 +66,7 @@ __all__ = [
     "ChannelSpec",
     "ChannelState",
     "channel_step",
+    "ideal_channel_step",
     "init_channel_state",
     "message_age",
     "sample_channel_noise",
@@ -145,6 +146,20 @@ class ChannelSpec:
         Delay models declare this with a ``uses_distances`` attribute (assumed True if absent).
         """
         return not math.isinf(self.range_limit) or getattr(self.delay, "uses_distances", True)
+
+    @property
+    def is_ideal(self) -> bool:
+        """Whether every sent copy is delivered in its send step (no delay, loss or range limit).
+
+        Then nothing is ever left in flight after a step, and :func:`ideal_channel_step` gives
+        exactly the state :func:`channel_step` gives.
+        """
+        return (
+            isinstance(self.delay, NoDelay)
+            and isinstance(self.loss, NoLoss)
+            and math.isinf(self.range_limit)
+            and (self.max_age_steps is None or self.max_age_steps >= 0)
+        )
 
     def buffer_slots(self, dt: float | None = None) -> int:
         """In-flight slots per link, ``S = min(delay bound, max_age_steps) + 1``.
@@ -432,6 +447,64 @@ def channel_step(
         transmissions=state.transmissions + xp.asarray(transmit, dtype=i32),
         deliveries=state.deliveries + xp.asarray(xp.sum(due, axis=2), dtype=i32),
         lost=state.lost + xp.asarray(lost_now, dtype=i32),
+    )
+
+
+def ideal_channel_step(
+    spec: ChannelSpec, state: ChannelState, step_index: Any, transmit: Any, payloads: Any, xp: Any
+) -> ChannelState:
+    """:func:`channel_step` of an ideal channel (``spec.is_ideal``), with fewer array operations.
+
+    Every copy sent at step ``k`` is delivered at ``k`` and, being newer than anything held,
+    replaces the held message; the in-flight buffers stay empty. The returned state equals
+    ``channel_step``'s (value for value, dtypes included) whenever nothing is in flight in
+    ``state`` and every held send step is below ``step_index``, which holds for every state
+    reached from :func:`init_channel_state` by consecutive steps. The noise draws and node
+    positions ``channel_step`` takes are not needed.
+
+    Args:
+        spec: The channel, with ``spec.is_ideal`` (static under ``jit``).
+        state: State after step ``step_index - 1`` (or :func:`init_channel_state`).
+        step_index: Current step ``k`` (int, may be traced); calls must be consecutive.
+        transmit: ``(n,)`` bool, which nodes broadcast this step.
+        payloads: ``(n, d)`` float, each node's message (ignored where not transmitting).
+        xp: Array namespace (numpy or ``jax.numpy``).
+
+    Raises:
+        ValueError: If the channel is not ideal or an input's shape does not match it.
+
+    """
+    if not spec.is_ideal:
+        raise ValueError(
+            f"channel {spec.name!r}: ideal_channel_step needs no delay, no loss and no range "
+            f"limit (delay={spec.delay!r}, loss={spec.loss!r}, range_limit={spec.range_limit!r})"
+        )
+    n, d = state.n_nodes, state.payload_dim
+    if n != spec.n_nodes or d != spec.payload_dim:
+        raise ValueError(
+            f"channel {spec.name!r}: state has n={n}, d={d}; spec has "
+            f"n={spec.n_nodes}, d={spec.payload_dim}"
+        )
+    transmit = xp.asarray(transmit, dtype=bool)
+    payloads = xp.asarray(payloads, dtype=state.held_payload.dtype)
+    _check_shape(spec, "transmit", transmit, (n,))
+    _check_shape(spec, "payloads", payloads, (n, d))
+    i32 = xp.int32
+    receive = xp.asarray(spec.receive)
+    k = xp.asarray(step_index, dtype=i32)
+    sent = xp.logical_and(transmit[None, :], receive)
+    return ChannelState.unchecked(
+        flight_payload=state.flight_payload,
+        flight_send_step=state.flight_send_step,
+        flight_arrival_step=state.flight_arrival_step,
+        held_payload=xp.where(sent[..., None], payloads[None, :, :], state.held_payload),
+        held_send_step=xp.where(sent, k, state.held_send_step),
+        link_bad=xp.logical_and(state.link_bad, receive),
+        sent_payload=xp.where(transmit[:, None], payloads, state.sent_payload),
+        sent_step=xp.where(transmit, k, state.sent_step),
+        transmissions=state.transmissions + xp.asarray(transmit, dtype=i32),
+        deliveries=state.deliveries + xp.asarray(sent, dtype=i32),
+        lost=state.lost,
     )
 
 

@@ -27,7 +27,7 @@ from auv_marl.dynamics.double_integrator import (
     discrete_matrices,
     double_integrator_step,
 )
-from auv_marl.dynamics.integrators import euler_step, integrate, rk4_step
+from auv_marl.dynamics.integrators import euler_step, integrate, integrate_model, rk4_step
 from auv_marl.dynamics.kinematic import KINEMATIC_AUV, KinematicAUVParams
 from auv_marl.dynamics.registry import MODELS, get_model
 from auv_marl.dynamics.uncertainty import perturb_params, physical_fields
@@ -53,6 +53,7 @@ __all__ = [
     "euler_step",
     "get_model",
     "integrate",
+    "integrate_model",
     "kinematic",
     "perturb_params",
     "physical_fields",

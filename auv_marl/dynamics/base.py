@@ -207,6 +207,11 @@ class VehicleModel:
             per ν DOF (dynamic models) or world-frame velocity perturbation (kinematic).
         presets: Named parameter sets; see :meth:`default_params`.
         default_preset: Preset used when ``default_params()`` gets no name.
+        rk4_step: ``None``, or ``(state, dt, tau, disturbance, current, params, xp) -> state``:
+            one classical RK4 step of ``derivative`` over ``dt`` in fewer array operations,
+            with the values of ``integrators.rk4_step(derivative, state, dt, tau,
+            disturbance, current, params, xp)`` (bit for bit under numpy); used by
+            ``integrators.integrate_model``.
 
     """
 
@@ -226,6 +231,7 @@ class VehicleModel:
     disturbance_dim: int
     presets: Mapping[str, Any]
     default_preset: str
+    rk4_step: Callable[..., Any] | None = None
 
     def __post_init__(self) -> None:
         if len(self.input_names) != self.input_dim:

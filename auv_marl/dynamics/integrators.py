@@ -82,3 +82,34 @@ def integrate(
     for _ in range(int(substeps)):
         state = step(f, state, h, *args)
     return state
+
+
+def integrate_model(
+    model: Any, state: Any, dt: float, substeps: int, method: str, *args: Any
+) -> Any:
+    """:func:`integrate` of ``model.derivative``, taking ``model.rk4_step`` for RK4 when given.
+
+    Args:
+        model: A :class:`~auv_marl.dynamics.base.VehicleModel`.
+        state: (n, state_dim) state.
+        dt: Total interval [s] (scalar).
+        substeps: Number of substeps, a Python int ≥ 1.
+        method: ``"rk4"`` or ``"euler"``.
+        *args: ``(tau, disturbance, current, params, xp)``, held constant over the interval.
+
+    Returns:
+        (n, state_dim) state after ``dt``, the values of ``integrate(model.derivative, ...)``.
+
+    Raises:
+        ValueError: Unknown ``method`` or ``substeps`` not an int ≥ 1.
+
+    """
+    fused = model.rk4_step
+    if method != "rk4" or fused is None:
+        return integrate(model.derivative, state, dt, substeps, method, *args)
+    if isinstance(substeps, bool) or not isinstance(substeps, Integral) or substeps < 1:
+        raise ValueError(f"substeps must be an int >= 1, got {substeps!r}")
+    h = dt / substeps
+    for _ in range(int(substeps)):
+        state = fused(state, h, *args)
+    return state

@@ -28,8 +28,8 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from auv_marl.comm import ChannelNoise, channel_step
-from auv_marl.dynamics import integrate
+from auv_marl.comm import ChannelNoise, channel_step, ideal_channel_step
+from auv_marl.dynamics import integrate_model
 from auv_marl.dynamics.base import stack_last
 from auv_marl.envs.build import MODEL_ORDER, CoreSpec
 from auv_marl.world.obstacles import select_nearest
@@ -159,8 +159,8 @@ def leader_step(spec: CoreSpec, leader, t_next, xp):
     zeros = xp.zeros((1, 4), dtype=tau.dtype)
     still = xp.zeros((1, 3), dtype=tau.dtype)
     pose = xp.reshape(leader[:4], (1, 4))
-    new_pose = integrate(
-        model.derivative,
+    new_pose = integrate_model(
+        model,
         pose,
         spec.dt,
         spec.substeps,
@@ -204,8 +204,8 @@ def transition(
         else:
             dist = _rows(group.disturbance.value(t, xp), group.count, xp)
         current = _rows(state.current, group.count, xp)
-        new_x = integrate(
-            group.model.derivative,
+        new_x = integrate_model(
+            group.model,
             x,
             spec.dt,
             spec.substeps,
@@ -237,13 +237,42 @@ def transition(
     )
     leader_sends = ((step + 1) % spec.leader.transmit_period_steps) == 0
     node_transmit = xp.concatenate([xp.reshape(leader_sends, (1,)), transmit])
-    channels = tuple(
-        channel_step(
-            ch, ch_state, step + 1, spec.dt, node_transmit, messages, messages[:, :3], ch_noise, xp
-        )
-        for ch, ch_state, ch_noise in zip(spec.channels, state.channels, noise.channels)
-    )
+    channels = step_channels(spec, state.channels, step + 1, node_transmit, messages, noise, xp)
     return moved._replace(channels=channels)
+
+
+def step_channels(spec: CoreSpec, states: tuple, step_index, node_transmit, messages, noise, xp):
+    """Step every channel once: ``comm.channel_step``, or its equal ``ideal_channel_step``.
+
+    Args:
+        spec: Static scenario structure.
+        states: One ``ChannelState`` per channel, after step ``step_index - 1``.
+        step_index: Step k of the broadcast.
+        node_transmit: (N + 1,) bool, nodes that broadcast (node 0 the leader).
+        messages: (N + 1, 10) node messages; their first 3 columns are the node positions.
+        noise: The transition's ``CoreNoise`` (its channel draws).
+        xp: Array namespace.
+
+    Returns:
+        One ``ChannelState`` per channel, after step k.
+
+    """
+    return tuple(
+        ideal_channel_step(ch, ch_state, step_index, node_transmit, messages, xp)
+        if ch.is_ideal
+        else channel_step(
+            ch,
+            ch_state,
+            step_index,
+            spec.dt,
+            node_transmit,
+            messages,
+            messages[:, :3],
+            ch_noise,
+            xp,
+        )
+        for ch, ch_state, ch_noise in zip(spec.channels, states, noise.channels)
+    )
 
 
 def _rotate_to_body(vectors, psi, xp):
@@ -307,7 +336,9 @@ def leader_estimate(
 
     The held leader message (extrapolated by its age) when pinned, else the a_ij-weighted mean
     of the neighbours' implied leader positions p_j + v_j·age − δ_j. ``base`` and ``neighbors``
-    may pass precomputed ``base_offsets`` and ``neighbor_messages``.
+    may pass precomputed ``base_offsets`` and ``neighbor_messages``. With
+    ``spec.leader_always_held`` the state must be reachable from ``initial_state`` (every
+    follower then holds a leader message, so the neighbour mean is not computed).
     """
     channel = state.channels[0]
     lead_msg = channel.held_payload[1:, 0]  # (N, 10): what each follower holds from node 0
@@ -316,6 +347,8 @@ def leader_estimate(
     lead_age = xp.where(lead_valid, state.step - lead_sent, 0) * spec.dt
     lead_pos = lead_msg[:, :3] + lead_msg[:, 5:8] * lead_age[:, None]
     lead_psi = lead_msg[:, 4] + lead_msg[:, 9] * lead_age
+    if spec.leader_always_held:  # lead_valid is all True: the neighbour mean is never chosen
+        return LeaderEstimate(lead_pos, lead_msg[:, 5:8], lead_psi, lead_valid)
 
     if neighbors is None:
         neighbors = neighbor_messages(spec, state, xp)
@@ -596,13 +629,9 @@ def initial_state(
     node_transmit = xp.concatenate(
         [xp.ones((1,), dtype=bool), xp.zeros((spec.n_followers,), dtype=bool)]
     )
-    channels = tuple(
-        channel_step(
-            ch, ch_state, 0, spec.dt, node_transmit, messages, messages[:, :3], ch_noise, xp
-        )
-        for ch, ch_state, ch_noise in zip(spec.channels, state.channels, noise.channels)
+    return state._replace(
+        channels=step_channels(spec, state.channels, 0, node_transmit, messages, noise, xp)
     )
-    return state._replace(channels=channels)
 
 
 __all__ = [
@@ -619,6 +648,7 @@ __all__ = [
     "observe",
     "perceive",
     "reward_components",
+    "step_channels",
     "step_terms",
     "transition",
 ]

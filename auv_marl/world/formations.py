@@ -6,6 +6,8 @@ Every formation gives world-frame offsets δ_i(t) so that follower i's desired p
 * ``offsets(t, leader_heading, xp) -> B + (n, 3)`` [m]
 * ``offset_rates(t, leader_heading, leader_yaw_rate, xp) -> B + (n, 3)`` [m/s]
 * ``n_followers``
+* ``time_invariant``: True when ``offsets`` does not depend on ``t`` (for every finite ``t``
+  the values are exactly those at ``t = 0``), so callers may evaluate them once
 
 ``t`` [s], ``leader_heading`` ψ_L [rad] and ``leader_yaw_rate`` ψ̇_L [rad/s] are scalars or
 arrays broadcastable to a batch shape ``B`` (``()`` for one instant); they may be JAX
@@ -18,7 +20,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from numbers import Real
-from typing import Any, Protocol
+from typing import Any, ClassVar, Protocol
 
 import numpy as np
 
@@ -50,6 +52,8 @@ __all__ = [
 
 class Formation(Protocol):
     """Interface shared by all formations (see the module docstring)."""
+
+    time_invariant: ClassVar[bool]
 
     @property
     def n_followers(self) -> int:
@@ -114,6 +118,7 @@ class FixedOffsets:
 
     offset_vectors: Any
     frame: str
+    time_invariant: ClassVar[bool] = True
 
     def __init__(self, offsets: Any, frame: str = "world") -> None:
         object.__setattr__(self, "offset_vectors", offsets)
@@ -173,6 +178,7 @@ class LengthAzimuthFormation:
     lengths: Any
     azimuths: Any
     depth_offsets: Any = None
+    time_invariant: ClassVar[bool] = True
 
     def __post_init__(self) -> None:
         check_array(self, "lengths", (None,), nonnegative=True)
@@ -224,6 +230,7 @@ class RotatingOffsets:
     amplitudes: Any
     angular_rate: Any
     phase: Any = None
+    time_invariant: ClassVar[bool] = False
 
     def __post_init__(self) -> None:
         check_array(self, "amplitudes", (None, 3))

@@ -187,3 +187,21 @@ def test_dataclass_validation_names_field():
         LengthAzimuthFormation([-1.0], [0.0])
     with pytest.raises(ValueError, match="RotatingOffsets.phase"):
         RotatingOffsets([[1.0, 1.0, 1.0]], 0.1, phase=[0.0, 1.0])
+
+
+@pytest.mark.parametrize("name", sorted(FORMATIONS))
+def test_time_invariant_formations_give_the_t0_offsets_at_every_time(name):
+    formation = FORMATIONS[name]
+    times = [0.0, 0.1, 3.7, 250.0, 1e4]
+    headings = [0.0, 0.3, -2.0]
+    changes = any(
+        not np.array_equal(formation.offsets(t, h, np), formation.offsets(0.0, h, np))
+        for t in times
+        for h in headings
+    )
+    assert formation.time_invariant == (not changes)
+    if formation.time_invariant:
+        for t in times:
+            for h in headings:
+                got, first = formation.offsets(t, h, np), formation.offsets(0.0, h, np)
+                assert got.tobytes() == first.tobytes(), (t, h)
