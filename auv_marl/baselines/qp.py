@@ -151,15 +151,9 @@ def solve_projection_qp(x0: np.ndarray, weights: np.ndarray, a: np.ndarray, b: n
         if hit is not None:
             return _result(*hit, sqrt_w, True, steps, m, n)
     if m == 1 or relax_first:
-        p, worst = -1, 0.0  # the most violated row by scaled slack, else the least slack
-        if m == 1:
-            p = 0
-        else:
-            for j, s in enumerate(slack):
-                if s < 0.0:
-                    s /= math.hypot(*rows[j]) + _EPS
-                    if s < worst:
-                        p, worst = j, s
+        p = 0  # the most violated row by scaled slack, else the least slack
+        if m > 1:
+            p = _most_violated(rows, slack, 0.0)
             if p < 0:
                 p = slack.index(min(slack))
         y, feasible, active, u, visited = _one_row(y0, rows[p], rhs[p], lo, hi, m, p, tol)
@@ -167,12 +161,7 @@ def solve_projection_qp(x0: np.ndarray, weights: np.ndarray, a: np.ndarray, b: n
         if not feasible or m == 1:
             return _result(y, active, u, sqrt_w, feasible, steps, m, n)
         slack = _slacks(rows, rhs, y)
-        q, worst = -1, -tol  # the most violated row at the relaxation's minimiser
-        for j, s in enumerate(slack):
-            if s < 0.0:
-                s /= math.hypot(*rows[j]) + _EPS
-                if s < worst:
-                    q, worst = j, s
+        q = _most_violated(rows, slack, -tol)  # at the relaxation's minimiser
         if q < 0:
             return _result(y, active, u, sqrt_w, feasible, steps, m, n)
         steps += 1
@@ -431,6 +420,17 @@ def _normal(j: int, rows: list[list[float]], n: int) -> list[float]:
     e = [0.0] * n
     e[(j - m) % n] = 1.0 if j < m + n else -1.0
     return e
+
+
+def _most_violated(rows: list[list[float]], slack: list[float], worst: float) -> int:
+    """Index of the row whose slack per unit normal is most negative and below ``worst``, or −1."""
+    p = -1
+    for j, s in enumerate(slack):
+        if s < 0.0:
+            s /= math.hypot(*rows[j]) + _EPS
+            if s < worst:
+                p, worst = j, s
+    return p
 
 
 def _one_row(y0: list[float], nrm: list[float], beta: float, lo: list[float],
