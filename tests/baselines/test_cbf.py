@@ -60,19 +60,13 @@ def _kkt_brute_force(x0, w, a, b, lower, upper):
 
 
 @pytest.mark.parametrize("seed", range(4))
-def test_qp_matches_brute_force_kkt_with_bounds(seed):
+def test_qp_matches_brute_force_kkt_with_bounds(seed, random_projection_qp):
     """The list-based solver (general rows + box bounds, one-row closed form included) finds
     the exact KKT point, and reports infeasibility exactly when there is none."""
     rng = np.random.default_rng(100 + seed)
     n_infeasible = 0
     for _ in range(40):
-        n, m = int(rng.integers(2, 5)), int(rng.integers(0, 4))
-        w = rng.uniform(0.2, 5, n) if rng.random() < 0.7 else np.ones(n)
-        x0 = 3 * rng.normal(size=n)
-        a = rng.normal(size=(m, n))
-        b = rng.normal(size=m) * 3
-        lower = np.where(rng.random(n) < 0.7, -rng.uniform(0.5, 2, n), -np.inf)
-        upper = np.where(rng.random(n) < 0.7, rng.uniform(0.5, 2, n), np.inf)
+        x0, w, a, b, lower, upper = random_projection_qp(rng, max_n=5, max_m=4)
         ref = _kkt_brute_force(x0, w, a, b, lower, upper)
         result = solve_projection_qp(x0, w, a, b, lower, upper)
         assert result.feasible == (ref is not None)

@@ -51,22 +51,12 @@ def _assert_kkt(problem, result, tol=1e-7):
                                atol=1e-6 * (1 + np.abs(w * (x - x0)).max()))
 
 
-def _random_problem(rng):
-    n, m = int(rng.integers(2, 6)), int(rng.integers(0, 6))
-    w = rng.uniform(0.2, 5, n) if rng.random() < 0.7 else np.ones(n)
-    x0 = 3 * rng.normal(size=n)
-    a = rng.normal(size=(m, n))
-    b = rng.normal(size=m) * 3
-    lower = np.where(rng.random(n) < 0.7, -rng.uniform(0.5, 2, n), -np.inf)
-    upper = np.where(rng.random(n) < 0.7, rng.uniform(0.5, 2, n), np.inf)
-    return x0, w, a, b, lower, upper
-
-
-def test_relaxation_path_and_textbook_dual_method_agree_and_are_kkt_points():
+def test_relaxation_path_and_textbook_dual_method_agree_and_are_kkt_points(
+        random_projection_qp):
     rng = np.random.default_rng(11)
     n_feasible = 0
     for _ in range(300):
-        problem = _random_problem(rng)
+        problem = random_projection_qp(rng)
         fast = solve_projection_qp(*problem)
         textbook = solve_projection_qp(*problem, relax_first=False)
         assert fast.feasible == textbook.feasible
