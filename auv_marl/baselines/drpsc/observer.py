@@ -11,10 +11,11 @@ with Γ_oj = exp(V^ι_oj) V^(−ι_oj) / (ι_oj T_ob) (``ptime.pt_gain``, c = 1)
 
 Information: χ̂_k of neighbour k is the last estimate it broadcast on this observer's own
 channel (a copy of the scenario's channel spec, stepped with the pure ``comm.channel_step``,
-so the scenario's delays and losses apply), advanced by its age (position part + velocity
-part · age); χ_L is the leader's held message on the env's ``state`` channel (node 0,
-pinned followers only), advanced by its age. A neighbour (or the leader) never heard from
-is left out of the sum.
+so the scenario's delays and losses apply; ``comm.ideal_channel_step``, which gives the
+same states, when the channel has no delay, loss or range limit), advanced by its age
+(position part + velocity part · age); χ_L is the leader's held message on the env's
+``state`` channel (node 0, pinned followers only), advanced by its age. A neighbour (or the
+leader) never heard from is left out of the sum.
 
 Reconstructions (the PDF lost operators):
 - the χ̂_L2,i feed-forward in the first line: as printed, the estimate's rate is only the
@@ -41,7 +42,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from auv_marl.baselines.drpsc.ptime import pt_gain
-from auv_marl.comm import ChannelSpec, channel_step, init_channel_state
+from auv_marl.comm import ChannelSpec, channel_step, ideal_channel_step, init_channel_state
 
 PAYLOAD_DIM = 8  # [x̂, ŷ, ẑ, ψ̂, x̂̇, ŷ̇, ẑ̇, ψ̂̇]
 LEADER_POS = (0, 1, 2, 4)  # x, y, z, ψ in the 10-vector state message
@@ -134,8 +135,12 @@ class LeaderObserver:
         payloads = xp.concatenate([xp.zeros((1, PAYLOAD_DIM)), est], axis=0)
         lead_pos = xp.where(xp.any(leader_valid), leader[xp.argmax(leader_valid), :3], 0.0)
         node_pos = xp.concatenate([lead_pos[None, :], positions], axis=0)
-        chan = channel_step(self.channel_spec, state.channel, step_index, self.dt, transmit,
-                            payloads, node_pos, noise, xp)
+        if self.channel_spec.is_ideal:  # same result, fewer operations (see comm)
+            chan = ideal_channel_step(self.channel_spec, state.channel, step_index, transmit,
+                                      payloads, xp)
+        else:
+            chan = channel_step(self.channel_spec, state.channel, step_index, self.dt,
+                                transmit, payloads, node_pos, noise, xp)
         sent = chan.held_send_step[1:, 1:]  # (N, N) receiver × sender
         held = chan.held_payload[1:, 1:]  # (N, N, 8)
         got = (sent >= 0) & xp.asarray(self.adjacency > 0)

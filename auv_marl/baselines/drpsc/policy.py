@@ -18,7 +18,7 @@ on (transmit component +1 every step), default off (−1).
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -60,25 +60,71 @@ def team_controller(spec: Any, law: str, trigger: str, shaped: bool | None = Non
 
 
 _JIT_CACHE: dict[int, Any] = {}
+_LEADER_POS, _LEADER_VEL = np.asarray(LEADER_POS), np.asarray(LEADER_VEL)
 
 
-def jitted_step(controller: TeamController):
-    """``jax.jit`` of ``controller.step`` with ``xp = jax.numpy`` (call under x64)."""
+class PackedStep(NamedTuple):
+    """``controller.step`` + ``controller.actions`` jitted on packed float64 vectors.
+
+    ``call(flat_state, k, flat_inputs) → (flat_state', fractions)``: the state and the
+    inputs (positions, leader, valid, xs, noise, in that order) each travel as one float64
+    vector, ``fractions`` is the (N, 3) concatenation of ``controller.actions``. A JAX call's
+    dispatch cost grows with its number of array leaves; the state has 29, and passing them
+    one by one cost about half of the call (``bench/controller_step.py``). Integer and bool
+    leaves travel as exact float64 values and are cast back inside the call.
+
+    Attributes:
+        call: The jitted step (call under ``jax.enable_x64``).
+        pack_state: ``ControllerState`` → flat float64 vector.
+        unpack_state: flat vector → ``ControllerState`` (JAX arrays).
+
+    """
+
+    call: Any
+    pack_state: Any
+    unpack_state: Any
+
+
+def pack_inputs(positions: np.ndarray, leader: np.ndarray, valid: np.ndarray, xs: tuple,
+                noise: Any) -> np.ndarray:
+    """The inputs of one controller step as the flat float64 vector ``PackedStep.call`` takes."""
+    parts = [positions.ravel(), leader.ravel(), valid.astype(np.float64)]
+    parts += [x.ravel() for x in xs]
+    parts += [np.ravel(noise.delay), np.ravel(noise.loss)]
+    return np.concatenate(parts)
+
+
+def jitted_step(controller: TeamController) -> PackedStep:
+    """The :class:`PackedStep` of ``controller`` (``xp = jax.numpy``, float64), cached."""
     key = id(controller)
     if key not in _JIT_CACHE:
         import jax
         import jax.numpy as jnp
+        from jax.flatten_util import ravel_pytree
 
         from auv_marl.comm import register_jax_pytrees
 
         register_jax_pytrees()
+        n = controller.spec.n_followers
+        inputs = (np.zeros((n, 3)), np.zeros((n, 8)), np.zeros(n),
+                  tuple(np.zeros((g.count, g.model.state_dim)) for g in controller.spec.groups),
+                  sample_channel_noise(np.random.default_rng(0), n + 1))
+        with jax.enable_x64(True):
+            _, unpack_state = ravel_pytree(controller.init(np.zeros(8)))
+            _, unpack_inputs = ravel_pytree(inputs)
 
-        def step(state, k, positions, leader, valid, xs, noise):
-            new = controller.step(state, k, positions, leader, valid, xs, noise, jnp)
-            return new, controller.actions(new, jnp)
+        def pack_state(state: Any) -> Any:
+            with jax.enable_x64(True):
+                return ravel_pytree(state)[0]
+
+        def step(flat_state, k, flat_inputs):
+            positions, leader, valid, xs, noise = unpack_inputs(flat_inputs)
+            new = controller.step(unpack_state(flat_state), k, positions, leader, valid > 0.5,
+                                  xs, noise, jnp)
+            return ravel_pytree(new)[0], jnp.concatenate(controller.actions(new, jnp), axis=0)
 
         _JIT_CACHE.clear()  # one live controller at a time keeps memory bounded
-        _JIT_CACHE[key] = (controller, jax.jit(step))
+        _JIT_CACHE[key] = (controller, PackedStep(jax.jit(step), pack_state, unpack_state))
     return _JIT_CACHE[key][1]
 
 
@@ -120,7 +166,7 @@ class SlidingModeFormation:
             self.name = name
         self.controller: TeamController | None = None
         self._spec = None
-        self.state = None
+        self._state = self._flat_state = None
 
     # ------------------------------------------------------------------ reset
     def reset(self, env: Any, seed: int | None) -> None:
@@ -134,18 +180,27 @@ class SlidingModeFormation:
         self._spec, self._dt = spec, spec.dt
         self._size = action_size(env)
         self._rng = np.random.default_rng(None if seed is None else seed + SEED_OFFSET)
-        self._step_fn = jitted_step(self.controller) if self.backend == "jax" else None
-        self.state = None
+        self._packed = jitted_step(self.controller) if self.backend == "jax" else None
+        self._state = self._flat_state = None
         self._agents = [name for g in spec.groups for name in g.agent_names]
         self._flag = 1.0 if self.broadcast_state else -1.0
+
+    @property
+    def state(self) -> Any:
+        """The ``ControllerState`` after the last ``act`` (``None`` before the first)."""
+        if self._state is None and self._flat_state is not None:
+            import jax
+
+            with jax.enable_x64(True):
+                self._state = self._packed.unpack_state(self._flat_state)
+        return self._state
 
     # ------------------------------------------------------------------ act
     def act(self, views: dict[str, Any]) -> dict[str, np.ndarray]:
         """Actions (held actuator commands / limits, and the transmit flag) for all agents."""
         spec = self._spec
         n = spec.n_followers
-        any_view = next(iter(views.values()))
-        step = any_view.step
+        step = next(iter(views.values())).step
         positions = np.zeros((n, 3))
         leader = np.zeros((n, 8))
         valid = np.zeros(n, bool)
@@ -153,31 +208,32 @@ class SlidingModeFormation:
             i = view.index
             positions[i] = view.position
             msgs = view.messages["state"]
-            hit = np.flatnonzero((msgs.senders == 0) & msgs.valid)
-            if hit.size:
-                row = msgs.payload[hit[0]]
-                age = msgs.age_steps[hit[0]] * self._dt
-                leader[i, :4] = row[list(LEADER_POS)] + age * row[list(LEADER_VEL)]
-                leader[i, 4:] = row[list(LEADER_VEL)]
+            from_leader = (msgs.senders == 0) & msgs.valid
+            if from_leader.any():
+                j = int(from_leader.argmax())
+                row = msgs.payload[j]
+                leader[i, :4] = row[_LEADER_POS] + msgs.age_steps[j] * self._dt * row[_LEADER_VEL]
+                leader[i, 4:] = row[_LEADER_VEL]
                 valid[i] = True
         xs = tuple(np.stack([views[a].state for a in g.agent_names]) for g in spec.groups)
         noise = sample_channel_noise(self._rng, n + 1)
-        if self.state is None:
-            self.state = self.controller.init(leader[np.argmax(valid)] if valid.any()
-                                              else np.zeros(8))
-        if self._step_fn is None:
-            self.state = self.controller.step(self.state, step, positions, leader, valid, xs,
-                                              noise)
-            fractions = self.controller.actions(self.state)
+        first = self._state is None and self._flat_state is None
+        initial = (self.controller.init(leader[np.argmax(valid)] if valid.any() else np.zeros(8))
+                   if first else None)
+        if self._packed is None:
+            state = initial if first else self._state
+            self._state = self.controller.step(state, step, positions, leader, valid, xs, noise)
+            fractions = np.concatenate(self.controller.actions(self._state), axis=0)
         else:
             import jax
 
+            flat = self._packed.pack_state(initial) if first else self._flat_state
             with jax.enable_x64(True):
-                self.state, fractions = self._step_fn(self.state, step, positions, leader,
-                                                      valid, xs, noise)
-        rows = np.concatenate([np.asarray(f) for f in fractions], axis=0)
+                self._flat_state, fractions = self._packed.call(
+                    flat, step, pack_inputs(positions, leader, valid, xs, noise))
+            self._state = None
         out = np.zeros((n, self._size), dtype=np.float32)
-        out[:, :3] = rows
+        out[:, :3] = np.asarray(fractions)
         out[:, -1] = self._flag
         return {agent: out[i] for i, agent in enumerate(self._agents)}
 
