@@ -41,16 +41,22 @@ _POLICY = {"drpsc": ("drpsc", "memory"), "drpsc_memoryless": ("drpsc", "relative
            "ftsmc": ("ftsmc", "relative"), "smc": ("smc", "relative")}
 
 
-def make_scenario_env(disturbance_scale: float = 1.0, max_steps: int | None = None):
-    """Build the DRPSC env with every group's disturbance scaled by ``disturbance_scale``."""
+def make_scenario_env(disturbance_scale: float = 1.0, max_steps: int | None = None,
+                      pitch_yaw: bool = False):
+    """Build the DRPSC env with every group's disturbance scaled by ``disturbance_scale``.
+
+    ``pitch_yaw=True``: the AUV disturbance's literal reading f_q = f_r = f_u
+    (``world.ocean.drpsc_auv_disturbance``).
+    """
     import auv_marl
 
     scenario = auv_marl.load_scenario(SCENARIO)
-    if disturbance_scale != 1.0:
-        team = tuple(dataclasses.replace(g, disturbance={**g.disturbance,
-                                                         "scale": disturbance_scale})
-                     for g in scenario.team)
-        scenario = dataclasses.replace(scenario, team=team)
+    extra = {"scale": disturbance_scale} if disturbance_scale != 1.0 else {}
+    team = tuple(dataclasses.replace(g, disturbance={
+        **g.disturbance, **extra,
+        **({"pitch_yaw": True} if pitch_yaw and g.disturbance.get("type") == "drpsc_auv"
+           else {})}) for g in scenario.team)
+    scenario = dataclasses.replace(scenario, team=team)
     if max_steps is not None:
         scenario = dataclasses.replace(scenario, max_steps=max_steps)
     return auv_marl.make_env(scenario)
@@ -237,7 +243,7 @@ STEADY_FROM_S = 20.0
 
 def trigger_ablation(steps: int = 5000, seed: int = 0, scale: float = 1.0,
                      continuous: bool = False, variants: tuple = ABLATION,
-                     gains: dict | None = None) -> list[dict[str, Any]]:
+                     gains: dict | None = None, pitch_yaw: bool = False) -> list[dict[str, Any]]:
     """Transmission % per channel for each (law, trigger, shaping, Θ) of ``variants``.
 
     Per row: the AUV's channels and the USVs' mean per channel over the whole run
@@ -255,13 +261,15 @@ def trigger_ablation(steps: int = 5000, seed: int = 0, scale: float = 1.0,
         variants: (law, trigger, shaped, Θ offsets) rows to run (default ``ABLATION``).
         gains: ``GroupGains`` overrides applied to every row, both vehicle types (e.g.
             ``{"upsilon": 0.3}``; sensitivity only).
+        pitch_yaw: Apply the AUV surge disturbance to pitch and yaw as well (the literal
+            reading of §5.1's f_ƛ,A, see ``make_scenario_env``).
 
     """
     import auv_marl.baselines.drpsc  # noqa: F401
     from auv_marl.baselines.drpsc.fast_loop import simulate
     from auv_marl.baselines.drpsc.policy import team_controller
 
-    env = make_scenario_env(1.0, steps)
+    env = make_scenario_env(1.0, steps, pitch_yaw=pitch_yaw)
     start = int(round(STEADY_FROM_S / env.spec_core.dt))
     rows = []
     for law, trigger, shaped, theta in variants:
@@ -332,16 +340,19 @@ def _main() -> None:
     parser.add_argument("--upsilon", type=float, help="override Υ (every law, both types)")
     parser.add_argument("--continuous", action="store_true",
                         help="ξ₁ = ξ₂ = 0; print per-sample change / §5.1 threshold")
+    parser.add_argument("--pitch-yaw", action="store_true",
+                        help="AUV disturbance also on q and r (literal f_ƛ,A of §5.1)")
     args = parser.parse_args()
     gains = {"upsilon": args.upsilon} if args.upsilon is not None else None
-    print(f"{args.steps} samples, disturbance x{args.scale}, gains {gains or 'of §5.1'}; "
+    print(f"{args.steps} samples, disturbance x{args.scale}"
+          f"{' (AUV also on q, r)' if args.pitch_yaw else ''}, gains {gains or 'of §5.1'}; "
           f"whole run | after {STEADY_FROM_S:.0f} s")
     keys = ("auv_pct", "usv_mean_pct", "auv_steady_pct", "usv_mean_steady_pct")
     if args.continuous:
         keys = ("auv_change_over_threshold", "usv_change_over_threshold")
     print(f"{'law':6}{'trigger':10}{'shaped':8}{'theta':7}" + "".join(f"{k:>28}" for k in keys))
     for r in trigger_ablation(args.steps, scale=args.scale, continuous=args.continuous,
-                              gains=gains):
+                              gains=gains, pitch_yaw=args.pitch_yaw):
         cells = [" / ".join(f"{v:.3g}" for v in r[k]) for k in keys]
         print(f"{r['law']:6}{r['trigger']:10}{r['shaped']!s:8}{r['theta']!s:7}"
               + "".join(f"{c:>28}" for c in cells))

@@ -118,16 +118,23 @@ def drpsc_usv_disturbance(scale: float = 1.0) -> SinusoidalDisturbance:
     )
 
 
-def drpsc_auv_disturbance(scale: float = 1.0) -> SinusoidalDisturbance:
+def drpsc_auv_disturbance(scale: float = 1.0, pitch_yaw: bool = False) -> SinusoidalDisturbance:
     """DRPSC AUV disturbance (SPEC §4), 5-DOF (u, v, w [N]; q, r [N·m]).
 
     f_u = 2 sin(0.8t) cos(0.2t) = sin(t) + sin(0.6t) (product-to-sum), f_v = f_w =
-    0.04 cos(0.1t) = 0.04 sin(0.1t + π/2); f_q = f_r = 0 (the paper gives no pitch/yaw
-    disturbance).  ``scale=5`` is the paper's large-disturbance case.
+    0.04 cos(0.1t) = 0.04 sin(0.1t + π/2), f_q = f_r = 0 (SPEC §4's reading).  §5.1 prints
+    the first term as f_ƛ,A, and the paper's ƛ stands for u, q and r; ``pitch_yaw=True`` is
+    that literal reading, f_q = f_r = f_u [N·m] (measured in docs/baselines/drpsc.md: it
+    takes every controller's τ_q, τ_r far above the paper's Table 5).  ``scale=5`` is the
+    paper's large-disturbance case.
     """
+    if not isinstance(pitch_yaw, bool):
+        raise ValueError(f"disturbance drpsc_auv: pitch_yaw = {pitch_yaw!r}: expected a bool")
+    rot = (1.0, 1.0) if pitch_yaw else (0.0, 0.0)
+    rot_rate = (1.0, 0.6) if pitch_yaw else (0.0, 0.0)
     return SinusoidalDisturbance(
-        amplitude=((1.0, 1.0), (0.04, 0.0), (0.04, 0.0), (0.0, 0.0), (0.0, 0.0)),
-        angular_rate=((1.0, 0.6), (0.1, 0.0), (0.1, 0.0), (0.0, 0.0), (0.0, 0.0)),
+        amplitude=((1.0, 1.0), (0.04, 0.0), (0.04, 0.0), rot, rot),
+        angular_rate=((1.0, 0.6), (0.1, 0.0), (0.1, 0.0), rot_rate, rot_rate),
         phase=((0.0, 0.0), (_HALF_PI, 0.0), (_HALF_PI, 0.0), (0.0, 0.0), (0.0, 0.0)),
         scale=scale,
     )
@@ -277,7 +284,8 @@ def make_disturbance(spec: dict) -> SinusoidalDisturbance:
         ``sinusoidal``: ``amplitude`` (d, K) or (d,), ``angular_rate`` (same shape), optional
         ``phase``, ``scale``.
         ``none``: ``dof`` (identically zero).
-        presets ``pt_adrc``, ``drpsc_usv``, ``drpsc_auv`` (optional ``scale``) and ``empc``
+        presets ``pt_adrc``, ``drpsc_usv``, ``drpsc_auv`` (optional ``scale``; ``drpsc_auv``
+        also ``pitch_yaw``) and ``empc``
         (``c0``, optional ``scale``).
 
     Raises:
@@ -288,7 +296,7 @@ def make_disturbance(spec: dict) -> SinusoidalDisturbance:
     where = f"disturbance (type {kind!r})"
     spec = {k: v for k, v in spec.items() if k != "type"}
     if kind in _DISTURBANCE_PRESETS:
-        check_keys(spec, where, ("scale",))
+        check_keys(spec, where, ("scale", "pitch_yaw") if kind == "drpsc_auv" else ("scale",))
         return _DISTURBANCE_PRESETS[kind](**spec)
     if kind == "empc":
         check_keys(spec, where, ("c0", "scale"), ("c0",))

@@ -83,10 +83,23 @@ def test_fast_loop_matches_formation_env_comparators(name):
 
 
 def test_jax_backend_matches_numpy_backend(env_numpy):
-    held_np, states_np, _ = env_numpy[1.0]
-    held_jx, states_jx, _ = _env_trace("drpsc", 1.0, PARITY_STEPS, "jax")
+    held_np, states_np, policy_np = env_numpy[1.0]
+    held_jx, states_jx, policy_jx = _env_trace("drpsc", 1.0, PARITY_STEPS, "jax")
     np.testing.assert_allclose(held_jx, held_np, rtol=1e-9, atol=1e-9)
     np.testing.assert_allclose(states_jx, states_np, rtol=1e-10, atol=1e-10)
+    # The jax path carries the controller state as one packed float64 vector; unpacked, it
+    # must be the numpy path's state leaf for leaf, integer counters and dtypes included.
+    import jax
+
+    leaves_np = jax.tree_util.tree_leaves(policy_np.state)
+    leaves_jx = jax.tree_util.tree_leaves(policy_jx.state)
+    assert len(leaves_jx) == len(leaves_np) > 20
+    for a, b in zip(leaves_jx, leaves_np):
+        assert np.asarray(a).shape == np.asarray(b).shape
+        assert np.asarray(a).dtype.kind == np.asarray(b).dtype.kind
+        np.testing.assert_allclose(np.asarray(a, float), np.asarray(b, float), rtol=1e-9,
+                                   atol=1e-9)
+    assert policy_jx.stats() == policy_np.stats()
 
 
 def test_usvs_converge_and_zero_policy_does_not(fast_drpsc):

@@ -50,6 +50,19 @@ def test_drpsc_auv_product_to_sum_matches_paper_form():
     np.testing.assert_allclose(drpsc_auv_disturbance(scale=5.0).value(T), 5 * value)
 
 
+def test_drpsc_auv_pitch_yaw_is_the_literal_f_lambda_reading():
+    # §5.1's f_ƛ,A with ƛ = u, q, r: the surge term on pitch and yaw too; v, w unchanged.
+    base = drpsc_auv_disturbance().value(T)
+    literal = make_disturbance({"type": "drpsc_auv", "pitch_yaw": True, "scale": 5}).value(T)
+    np.testing.assert_allclose(literal[:, :3], 5 * base[:, :3], atol=1e-12)
+    np.testing.assert_allclose(literal[:, 3], 5 * base[:, 0], atol=1e-12)
+    np.testing.assert_allclose(literal[:, 4], 5 * base[:, 0], atol=1e-12)
+    with pytest.raises(ValueError, match="pitch_yaw"):
+        make_disturbance({"type": "drpsc_auv", "pitch_yaw": "yes"})
+    with pytest.raises(ValueError, match="pitch_yaw"):
+        make_disturbance({"type": "drpsc_usv", "pitch_yaw": True})
+
+
 def test_pt_adrc_and_drpsc_usv_match_printed_forms():
     t = T[:5000]
     expected = np.stack([0.5 * np.sin(t / 30), 0.15 * np.sin(t / 10), 0.15 * np.cos(t / 10),
