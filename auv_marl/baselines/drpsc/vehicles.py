@@ -28,7 +28,11 @@ Reconstructions (documented in docs/baselines/drpsc.md):
 - β_A = 0 puts the AUV *on* the leader, where ρ → 0 leaves θ_L, φ_L undefined (eq. 31
   divides by ρ). We aim the LOS at a carrot p_c = p_d + Δ t̂ on the desired velocity
   direction t̂ = v_d/‖v_d‖ and regulate ρ − Δ: ρ − Δ = θ_L = φ_L = 0 ⇔ the AUV is at p_d
-  with its nose along v_d. The carrot velocity is taken as v_d (Δ·dt̂/dt ≈ 0.02 m/s ignored);
+  with its nose along v_d. The carrot moves with v_c = v_d + Δ dt̂/dt, dt̂/dt =
+  (I − t̂t̂ᵀ) a_d / ‖v_d‖ (``carrot_velocity``); its acceleration is taken as a_d (the
+  Δ d²t̂/dt² ≈ Δ‖dt̂/dt‖² ≈ 3e−4 m/s² of a circular leader is ignored). Leaving out the
+  Δ dt̂/dt term (≈ 0.017 m/s here) biases ė by ≈ 0.01 m/s in ρ and 0.007 rad/s in φ_L,
+  so a surface s = ė + k e settles at e ≈ bias / k;
 - the full 3×3 decoupling D is inverted (the paper keeps its diagonal A_u, A_q, A_r); its
   ρ row entry −cos θ_L cos φ_L is kept at magnitude ≥ ``COS_FLOOR``.
 
@@ -150,12 +154,24 @@ class AUVMap:
         t_hat = xp.where(speed > 1e-3, v_d / xp.maximum(speed, 1e-3), own)
         return p_d + self.carrot * t_hat
 
+    def carrot_velocity(self, v_d: Any, a_d: Any, xp: Any = np) -> Any:
+        """Carrot velocity v_d + Δ (I − t̂t̂ᵀ) a_d / ‖v_d‖ (v_d only on the own-heading branch)."""
+        speed = xp.sqrt(xp.sum(v_d * v_d, axis=1, keepdims=True))
+        moving = speed > 1e-3
+        speed = xp.maximum(speed, 1e-3)
+        t_hat = v_d / speed
+        turn = (a_d - xp.sum(a_d * t_hat, axis=1, keepdims=True) * t_hat) / speed
+        return v_d + xp.where(moving, self.carrot * turn, 0.0)
+
     def evaluate(self, x: Any, pc: Any, vc: Any, ac: Any, xp: Any = np):
         """Return (e, ė, G, drift) of the LOS errors in one batched rate-map evaluation.
 
+        ``pc`` is the carrot (``target``), ``vc``, ``ac`` the desired point's v_d, a_d; the
+        carrot's own velocity is ``carrot_velocity(vc, ac)``.
         e = [ρ − Δ, θ_L, φ_L] (eq. 31), ė (eq. 33), G = ∂λ̇/∂ν, drift = τ-free part of λ̈ (eq. 34).
         """
         n = x.shape[0]
+        vc = self.carrot_velocity(vc, ac, xp)
         th, ps, pos, nu = x[:, 3], x[:, 4], x[:, :3], x[:, 5:]
         eta_dot = auv5.kinematics(x, xp.zeros((n, 3)), xp)
         h = xp.asarray(np.array([0.0, FD_STEP, -FD_STEP]).repeat(n))
