@@ -121,6 +121,17 @@ def test_usvs_converge_and_zero_policy_does_not(fast_drpsc):
     assert zero_err.max() > 0.1  # the same assertion fails without the controller
 
 
+def test_auv_stays_upright_and_on_the_dive(fast_drpsc):
+    # From the YAML's earlier start (level, 0.5 m above the leader) the saturated start
+    # pitched the AUV through θ = π/2; it then flew inverted (θ ≈ 2.6 rad at 5 s). From
+    # §5.1's start it must stay upright and settle near the dive's pitch atan(0.1 / 0.16).
+    (final, _), trace = fast_drpsc[2][1.0]
+    auv = np.asarray(final.groups[0])[0]
+    assert abs(auv[3]) < np.pi / 2
+    assert abs(auv[3] - np.arctan2(0.1, 0.16)) < 0.3
+    assert trace.errors[-1, 0, 0] < 0.7 * trace.errors[0, 0, 0]  # ρ is on its way down
+
+
 def test_ptso_error_below_one_percent_by_t_ob(fast_drpsc):
     env, team, runs = fast_drpsc
     trace = runs[1.0][1]
@@ -228,15 +239,26 @@ def _usv_axes(result):
 
 
 @pytest.mark.slow
-def test_table_convergence_ptso_inter_event(table):
+def test_table_auv_rho_convergence_ptso_inter_event(table):
     conv = table["convergence_time_s"]
-    for agent, axis in _usv_axes(table) + [("auv_1", "rho")]:
-        for other in ("ftsmc", "smc"):
-            assert conv["drpsc"][agent][axis] < conv[other][agent][axis], (agent, axis, other)
+    assert conv["drpsc"]["auv_1"]["rho"] < 20.0  # paper: 15 s (comparators 40 / 80 s)
+    for other in ("ftsmc", "smc"):
+        assert conv[other]["auv_1"]["rho"] > conv["drpsc"]["auv_1"]["rho"] + 5.0, other
     assert all(r < 0.01 for r in table["ptso_error_ratio_at_t_ob"]["drpsc"].values())
     for ctrl in ("drpsc", "ftsmc", "smc"):
         for chans in table["min_inter_event_s"][ctrl].values():
             assert all(g is not None and g > 0 for g in chans.values())
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="not reproduced on one axis: from §5.1's initial "
+                   "states FTSMC's usv_5 y settles at 2.79 s, DRPSC's at 3.24 s "
+                   "(docs/baselines/drpsc.md)")
+def test_table_usv_convergence_faster(table):
+    conv = table["convergence_time_s"]
+    for agent, axis in _usv_axes(table):
+        for other in ("ftsmc", "smc"):
+            assert conv["drpsc"][agent][axis] < conv[other][agent][axis], (agent, axis, other)
 
 
 @pytest.mark.slow

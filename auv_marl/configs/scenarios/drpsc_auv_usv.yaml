@@ -15,8 +15,10 @@ integrator: {method: rk4, substeps: 1}
 leader:
   kind: virtual
   reference: {type: drpsc_circle}
-# Initial states are not §5.1's printed ones (AUV [7.21, 0.85, 10, π/10, π/8, 0...], USVs
-# (6.2, 1.2, π/64) ... with surge 1 m/s; signs lost): see docs/scenarios/drpsc_auv_usv.md.
+# Initial states: §5.1's printed ones with the lost signs restored (docs/scenarios/
+# drpsc_auv_usv.md): depth 10 -> z = -10 (z up), theta = pi/10 nose down (the leader dives),
+# psi = pi/8; USV y signs from the square of offsets (-1, 1), (1, 1), (1, -1), (-1, -1) around
+# the leader at (8, 0); USV (u, v, r) = [1, 0.2, 0.01] ([1, 0.1, 0.01] for USV2).
 # Every table in docs/baselines/drpsc.md is measured with the values below.
 team:
   - model: auv5
@@ -24,17 +26,17 @@ team:
     count: 1
     uncertainty: 0.1
     initial_states:
-      - [8.0, 0.0, -9.5, 0.0, 1.5707963267948966, 0.0, 0.0, 0.0, 0.0, 0.0]
+      - [7.21, 0.85, -10.0, 0.3141592653589793, 0.39269908169872414, 0.0, 0.0, 0.0, 0.0, 0.0]
     disturbance: {type: drpsc_auv}
   - model: usv3
     preset: cybership2
     count: 4
     uncertainty: 0.2
     initial_states:
-      - [6.2, 1.5, 1.5707963267948966]
-      - [9.4, 1.2, 1.5707963267948966]
-      - [8.6, -1.3, 1.5707963267948966]
-      - [6.5, -0.8, 1.5707963267948966]
+      - [6.2, 1.2, 0.04908738521234052, 1.0, 0.2, 0.01]
+      - [9.4, 0.9, 0.04908738521234052, 1.0, 0.1, 0.01]
+      - [8.6, -1.6, 0.04908738521234052, 1.0, 0.2, 0.01]
+      - [6.5, -1.9, 0.04908738521234052, 1.0, 0.2, 0.01]
     disturbance: {type: drpsc_usv}
 formation: {type: drpsc}
 comm:
