@@ -36,7 +36,9 @@ the compatibility ball cannot clear the collision margin at some stage
 (``empc_assumed.compatibility_conflicts``), or so close to an obstacle that no point of the
 ball has clearance R_o (``obstacle_constraints.obstacle_conflicts``), the OCP with the
 compatibility constraint is infeasible and is solved without it from the start (counted in
-``stats()["compat_conflicts"]``).  A failed solve (not converged or non-finite) is retried
+``stats()["compat_conflicts"]``).  fatrop starts from a larger barrier parameter when the
+guess violates an inequality row (``empc_ocp.FollowerOCP.solve``; counted in
+``stats()["infeasible_starts"]``).  A failed solve (not converged or non-finite) is retried
 without the compatibility constraint, then from the terminal controller's rollout instead of
 the shifted plan, then by IPOPT on the same NLP (fatrop's backup; each retry counted in
 ``stats()["retries"]``); if all fail, the follower
@@ -208,6 +210,7 @@ class EMPCPolicy:
                 "solver_time": 0.0, "solve_times": [], "solve_cpu_times": [],
                 "iterations": [], "trigger_steps": [], "duals": None, "terminal": False,
                 "terminal_events": 0, "near": None, "compat_conflicts": 0,
+                "infeasible_starts": 0,
                 "in_range": RangeMonitor(spec.obstacles, self.h),
             }
 
@@ -365,6 +368,7 @@ class EMPCPolicy:
             ok, w, info = ocp.solve(params, guess, duals=duals, backup=backup)
             iterations += info["iterations"]
             st["retries"] += attempt > 0
+            st["infeasible_starts"] += info.get("infeasible_start", False)
             if ok:
                 break
         elapsed = time.perf_counter() - start
@@ -396,6 +400,7 @@ class EMPCPolicy:
             "triggers": {a: s["rule"].events for a, s in agents.items()},
             "terminal_events": {a: s["terminal_events"] for a, s in agents.items()},
             "compat_conflicts": {a: s["compat_conflicts"] for a, s in agents.items()},
+            "infeasible_starts": {a: s["infeasible_starts"] for a, s in agents.items()},
             "trigger_steps": {a: list(s["trigger_steps"]) for a, s in agents.items()},
             "solve_times_s": {a: list(s["solve_times"]) for a, s in agents.items()},
             "solve_cpu_times_s": {a: list(s["solve_cpu_times"]) for a, s in agents.items()},

@@ -61,6 +61,19 @@ from auv_marl.baselines.obstacle_constraints import ObstacleSlots, obstacle_valu
 SOLVERS = ("fatrop", "ipopt")
 """NLP solvers the OCP can be built for (fatrop is the default, docs/baselines/empc.md)."""
 
+WARM_MU_INIT = 1e-5
+"""fatrop's initial barrier parameter for a guess that satisfies every inequality row: such a
+guess (the shifted previous solution) is taken to be near-optimal (docs/baselines/empc.md)."""
+
+INFEASIBLE_START_MU_INIT = 1e-3
+"""fatrop's initial barrier parameter for a guess that violates an inequality row (a collision,
+obstacle, compatibility or tube constraint): not near-optimal, so the interior-point method
+starts from a larger barrier, as IPOPT's ``mu_init`` here (docs/baselines/empc.md, "Solver")."""
+
+START_VIOLATION_TOL = 1e-6
+"""A guess counts as violating an inequality row beyond this (constraint units: m², log G);
+below it, round-off (the tube slacks of a guess are set to make its rows exactly active)."""
+
 
 @dataclass(frozen=True)
 class OCPWeights:
@@ -144,6 +157,11 @@ class OCPLayout:
 
 class FollowerOCP:
     """One follower's NLP, built once and re-solved with warm starts (see module docstring).
+
+    With fatrop, two instances of the same NLP (same tolerance and iteration cap) differ only in
+    the initial barrier parameter: ``WARM_MU_INIT`` for a guess that satisfies every inequality
+    row, ``INFEASIBLE_START_MU_INIT`` for one that does not (:meth:`solve`); IPOPT on the same
+    NLP is fatrop's backup.
 
     Args:
         model: The nominal vehicle model (``kinematic_auv``).
@@ -241,7 +259,8 @@ class FollowerOCP:
         nlp = {"x": self._w, "p": p, "f": self.cost_scale * cost, "g": ca.vertcat(*g)}
         self._sizes = [int(v.numel()) for v in vs]
         self._offsets = np.cumsum([0] + [nx + s for s in self._sizes])
-        opts: dict[str, Any] = {"expand": True, "print_time": False, "error_on_fail": False}
+        base: dict[str, Any] = {"expand": True, "print_time": False, "error_on_fail": False}
+        opts = dict(base)
         if jit:
             opts.update(jit=True, compiler="shell", jit_options={"flags": ["-O1"]})
         ipopt = {"print_level": 0, "sb": "yes", "max_iter": max_iter,
@@ -249,23 +268,40 @@ class FollowerOCP:
                  "acceptable_tol": 1e-4, "acceptable_iter": 5, "warm_start_init_point": "yes",
                  "warm_start_bound_push": 1e-6, "warm_start_mult_bound_push": 1e-6,
                  "mu_init": 1e-3}
+        def fatrop_opts(mu_init: float) -> dict:
+            return {"structure_detection": "manual", "N": n, "nx": [nx] * (n + 1),
+                    "nu": self._sizes, "ng": ng,
+                    "fatrop": {"print_level": 0, "max_iter": max_iter, "tol": tol,
+                               "mu_init": mu_init}}
+
         if solver == "fatrop":
             tol = 1e-4 if tol is None else tol
-            opts.update(structure_detection="manual", N=n, nx=[nx] * (n + 1), nu=self._sizes,
-                        ng=ng, fatrop={"print_level": 0, "max_iter": max_iter, "tol": tol,
-                                       "mu_init": 1e-5})
+            opts.update(fatrop_opts(WARM_MU_INIT))
         else:
             opts["ipopt"] = ipopt
         self.solver = ca.nlpsol("empc_follower", solver, nlp, opts)
         self.n_w = int(self._w.numel())
-        self._buffers = {False: self._buffered(self.solver)}
+        self._buffers = {"warm": self._buffered(self.solver)}
         if solver != "ipopt":
+            # A guess that violates an inequality row: the same NLP, options and tolerance,
+            # with the larger initial barrier (module constants).  Built now so that no episode
+            # pays for it; never compiled, whatever ``jit`` says (a minority of solves use it).
+            self._buffers["infeasible"] = self._buffered(ca.nlpsol(
+                "empc_follower_infeasible_start", solver, nlp,
+                {**base, **fatrop_opts(INFEASIBLE_START_MU_INIT)}))
             # fatrop's backup: IPOPT on the same NLP, built now so that no episode pays for
             # it (rarely used, so never compiled, whatever ``jit`` says).
-            backup = ca.nlpsol("empc_follower_backup", "ipopt", nlp,
-                               {"expand": True, "print_time": False, "error_on_fail": False,
-                                "ipopt": ipopt})
-            self._buffers[True] = self._buffered(backup)
+            backup = ca.nlpsol("empc_follower_backup", "ipopt", nlp, {**base, "ipopt": ipopt})
+            self._buffers["backup"] = self._buffered(backup)
+        # The largest inequality-row violation of a guess, as one function of (w, p):
+        # lb − g over the rows with a finite lower bound, g − ub over those with a finite
+        # upper one (equality rows excluded), and 0.
+        gx = nlp["g"]
+        ineq = self.lbg < self.ubg
+        excess = [self.lbg[i] - gx[i] for i in np.flatnonzero(ineq & np.isfinite(self.lbg))]
+        excess += [gx[i] - self.ubg[i] for i in np.flatnonzero(ineq & np.isfinite(self.ubg))]
+        self._violation = BufferedFunction(ca.Function(
+            "empc_follower_violation", [self._w, p], [ca.mmax(ca.vertcat(0, *excess))]))
         starts = self._offsets[:-1]
         # Positions of X (N+1, nx), U (N, nu) and the slacks ξ_1..ξ_N in w.
         self._x_idx = starts[:, None] + np.arange(nx)
@@ -296,6 +332,17 @@ class FollowerOCP:
         w[self._xi_idx] = 0.0 if tube_slack is None else tube_slack
         return w
 
+    def start_violation(self, params: np.ndarray, guess: np.ndarray) -> float:
+        """The largest violation of an inequality row (eq. 21–25, 35, 39, 41) by ``guess``.
+
+        Equality rows (initial condition, dynamics) are not counted: an interior-point method
+        takes their residual in its stride; bounds neither (the solver projects the guess
+        into them).  0 if the guess satisfies every inequality row.
+        """
+        fn = self._violation
+        fn.inputs[0][:], fn.inputs[1][:] = guess, params
+        return float(fn.evaluate()[0][0])
+
     def solve(self, params: np.ndarray, guess: np.ndarray, duals: tuple | None = None,
               backup: bool = False) -> tuple[bool, np.ndarray, dict]:
         """Solve from ``guess``; returns (success, w*, info).
@@ -303,14 +350,26 @@ class FollowerOCP:
         ``backup``: solve with IPOPT instead (the same NLP; for fatrop's rare failures on
         hard, nearly infeasible instances, where IPOPT's restoration phase is more robust).
 
-        ``info``: ``status``, ``iterations``, ``cost`` (unscaled objective) and
+        fatrop starts from a small barrier parameter (``WARM_MU_INIT``) when the guess
+        satisfies every inequality row, else from ``INFEASIBLE_START_MU_INIT`` (the same NLP
+        and tolerance: docs/baselines/empc.md, "Solver").
+
+        ``info``: ``status``, ``iterations``, ``cost`` (unscaled objective),
+        ``infeasible_start`` (whether the guess violated an inequality row, fatrop only) and
         ``duals`` (the multipliers, to pass back as ``duals`` for the next solve of the same
         follower: IPOPT then starts from them; fatrop takes a primal guess only and
         initialises its multipliers itself).  The solver runs on preallocated numpy buffers
         (``casadi_ns.BufferedFunction``; the fixed bounds written once): no ``DM``
         conversion per call.
         """
-        buffered = self._buffers[backup and self.solver_name != "ipopt"]
+        infeasible = False
+        if self.solver_name == "ipopt":
+            buffered = self._buffers["warm"]
+        elif backup:
+            buffered = self._buffers["backup"]
+        else:
+            infeasible = self.start_violation(params, guess) > START_VIOLATION_TOL
+            buffered = self._buffers["infeasible" if infeasible else "warm"]
         x0, p, lam_x0, lam_g0 = (buffered.inputs[i] for i in (0, 1, 6, 7))
         x0[:], p[:] = guess, params
         if duals is None:
@@ -324,5 +383,5 @@ class FollowerOCP:
         w = x.copy()
         ok = ok and bool(np.all(np.isfinite(w)))
         return ok, w, {"status": status, "iterations": int(st.get("iter_count", -1)),
-                       "cost": float(cost[0]) / self.cost_scale,
+                       "cost": float(cost[0]) / self.cost_scale, "infeasible_start": infeasible,
                        "duals": (lam_x.copy(), lam_g.copy()) if ok else None}

@@ -100,6 +100,50 @@ def test_fatrop_solves_the_stage_ordered_ocp_like_ipopt():
     assert np.min(np.linalg.norm(xf[1:, :3] - neighbour[1:], axis=1)) >= 1.0 - 1e-4
 
 
+def test_a_guess_violating_an_inequality_starts_fatrop_from_a_larger_barrier():
+    """The guess test behind the barrier choice (empc_ocp.INFEASIBLE_START_MU_INIT): 0 for a
+    guess inside every inequality row, the collision row's excess for one on the neighbour's
+    path; either start reaches the same optimum (the same NLP and tolerance)."""
+    ocp, params, guess = _small_ocp("fatrop")
+    assert ocp.start_violation(params, guess) == 0.0
+    xs, us = ocp.split(guess)
+    on_path = xs.copy()
+    m = np.arange(len(xs))[:, None] * 0.1
+    on_path[:, :3] = np.array([1.0, 1.7, 0.2]) + np.array([1.0, 1.0, 0.5]) * m  # the neighbour
+    bad = ocp.join(on_path, us, np.full(len(us), 5.0))
+    # ‖p_k − p̂_j,k‖² − margin² = −1 at every stage k ≥ 1 (margin 1 m).
+    assert ocp.start_violation(params, bad) == pytest.approx(1.0)
+    solutions = {}
+    for name, start in (("feasible", guess), ("infeasible", bad)):
+        ok, w, info = ocp.solve(params, start)
+        assert ok, (name, info)
+        assert info["infeasible_start"] == (name == "infeasible")
+        solutions[name] = (ocp.split(w), info["cost"])
+    ((xf, uf), cf), ((xb, ub), cb) = solutions["feasible"], solutions["infeasible"]
+    assert cb == pytest.approx(cf, rel=1e-3)  # as fatrop against IPOPT above
+    assert np.allclose(xf, xb, atol=1e-3) and np.allclose(uf, ub, atol=1e-2)
+
+
+def test_no_failed_warm_attempt_in_scenario_a():
+    """Scenario A's solves (steps 0–20, default N = 20): none fails its first attempt.
+
+    Before the barrier choice of ``FollowerOCP.solve``, auv_2's event at step 10 (its
+    shifted plan inside the 2 m margin around the leader's new prediction) ran 101 fatrop
+    iterations from the warm start, failed and was retried from the terminal controller's
+    rollout (41 more): 142 iterations, about a tenth of EMPC's whole run in A.
+    """
+    env = auv_marl.make_env("empc_obstacle_free", max_steps=25)
+    m = run_episode(env, make_policy("empc"), 0)
+    stats = m["policy_stats"]
+    assert sum(stats["ocp_solves"].values()) >= 6
+    assert sum(stats["retries"].values()) == 0, stats["retries"]
+    assert sum(stats["failures"].values()) == 0
+    assert sum(stats["infeasible_starts"].values()) >= 1  # the larger barrier was used
+    iterations = [i for its in stats["solve_iterations"].values() for i in its]
+    assert max(iterations) < 60, iterations  # 142 before (101 failed + 41)
+    assert sum(iterations) < 250, iterations  # 303 before, 194 after (measured)
+
+
 def test_compatibility_conflict_means_the_ocp_is_infeasible():
     """The pre-check that skips eq. (35) is sound: where it reports a conflict, fatrop cannot
     solve the OCP with the compatibility constraint; without a conflict the same OCP solves."""
