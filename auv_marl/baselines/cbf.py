@@ -19,7 +19,18 @@ Functions (all onboard information):
 
 - CLF ``V = ½‖e‖²``, e = p − p_ref, ``V̇ = eᵀ(R b − v_ref)``, γ(V) = λ V. The reference is
   ``nominal.reference(view) -> (p_ref, v_ref)`` when the nominal provides it, else the view's
-  desired position and velocity.
+  desired position and velocity. The row is the sampled-data (discrete-time) decrease
+  q(b) = (V_{k+1} − V_k)/dt = eᵀ(R b − v_ref) + ½ dt ‖R b − v_ref‖² (exact for one step of
+  ṗ = R b at the heading of the step, reference moving at v_ref), linearised at
+  b* = clip(Rᵀ(v_ref − e/dt)), the input that minimises q on the box (one-step deadbeat):
+  q(b*) + ẽᵀR(b − b*) + λV ≤ δ with ẽ = e + dt(R b* − v_ref). q is convex, so this is a
+  relaxation of q(b) + λV ≤ δ, exact at b*. The continuous-time row eᵀ(R b − v_ref) + λV ≤ δ
+  (``discrete_clf=False``) is the tangent at b = 0; far from the goal its multiplier μ = κδ is
+  ≈ 20–230 1/s, so w = −a·sign(e_z) once |e_z| exceeds a few cm and the heave input jumps
+  between ±a every step (a period-2 cycle of amplitude a·dt about the goal depth; measured
+  in B around ``go_to_goal``: 122 and 149 flips in 400 steps). With b* the z-component of the
+  row is 0 for |e_z| ≤ a·dt and e_z ∓ a·dt (same sign as e_z) beyond, so the CLF never drives
+  z across the goal depth: 0 flips.
 - Obstacle CBFs ``h_j = sd_j(p) − d_o`` with the exact signed distance and unit gradient n_j of
   ``spec_core.obstacles`` (only obstacles closer than the sensing range),
   ``ḣ_j = n_jᵀ R b``, α(h) = α h.
@@ -75,6 +86,10 @@ class ClfCbfFilter:
             in B it cuts the correcting solves around ``formation_pd`` by about a quarter
             and slows the tail around ``go_to_goal``, whose faces change more often
             (docs/baselines/clf_cbf.md), hence off by default.
+        discrete_clf: True (default): the CLF row is the tangent of the one-step decrease
+            at the box-constrained deadbeat input (module docstring); False: the
+            continuous-time row eᵀ(R b − v_ref) + λV ≤ δ, which makes the heave input
+            chatter between its bounds around ``go_to_goal`` in B.
 
     """
 
@@ -85,7 +100,7 @@ class ClfCbfFilter:
                  use_clf: bool = True, obstacle_clearance: float | None = None,
                  vehicle_clearance: float | None = None, robust_margin: float = 0.1,
                  neighbor_range: float = 10.0, slack_penalty: float = 1e4,
-                 warm_start: bool = False) -> None:
+                 warm_start: bool = False, discrete_clf: bool = True) -> None:
         if isinstance(nominal, str):
             nominal = make_policy(nominal, **(nominal_params or {}))
         elif nominal_params:
@@ -101,6 +116,7 @@ class ClfCbfFilter:
         self.robust_margin, self.neighbor_range = robust_margin, neighbor_range
         self.slack_penalty = slack_penalty
         self.warm_start = warm_start
+        self.discrete_clf = discrete_clf
         self._reset_counters()
 
     def _reset_counters(self) -> None:
@@ -201,8 +217,18 @@ class ClfCbfFilter:
         if self.use_clf:
             e = p - p_ref
             v = 0.5 * float(e @ e)
-            rows.append(np.append(-(e @ rot), 1.0))  # −eᵀR b + δ ≥ λV − eᵀ v_ref
-            rhs.append(self.clf_rate * v - float(e @ v_ref))
+            if self.discrete_clf:  # tangent of the sampled-data decrease at b* (docstring)
+                dt = view.dt
+                limit = self._limits[view.agent][:3]
+                b_star = np.clip((v_ref - e / dt) @ rot, -limit, limit)  # min of q on the box
+                step = rot @ b_star - v_ref
+                normal = (e + dt * step) @ rot  # ∇q(b*) = Rᵀ ẽ, ẽ = e + dt(R b* − v_ref)
+                q_star = float(e @ step) + 0.5 * dt * float(step @ step)
+                rows.append(np.append(-normal, 1.0))  # −ẽᵀR b + δ ≥ λV + q(b*) − ẽᵀR b*
+                rhs.append(self.clf_rate * v + q_star - float(normal @ b_star))
+            else:
+                rows.append(np.append(-(e @ rot), 1.0))  # −eᵀR b + δ ≥ λV − eᵀ v_ref
+                rhs.append(self.clf_rate * v - float(e @ v_ref))
             keys.append(("clf",))
         a = np.array(rows, float) if rows else np.zeros((0, 4))
         return a, np.array(rhs, float), n_cbf, keys
@@ -235,9 +261,10 @@ class ClfCbfFilter:
     def _guess(self, agent: str, keys: list[tuple]) -> tuple[int, ...]:
         """Indices, in this step's QP, of the rows active in the agent's previous QP.
 
-        Rows are matched by key. Bounds are left out of the guess: a saturated input often
-        flips from one bound to the other between steps (measured in B: the heave input of
-        the ``go_to_goal`` nominal), and a guess is only worth its check when it holds.
+        Rows are matched by key. Bounds are left out of the guess: a saturated input can
+        flip from one bound to the other between steps (measured in B: the heave input of
+        the ``go_to_goal`` nominal with ``discrete_clf=False``), and a guess is only worth its
+        check when it holds.
         """
         previous = self._previous_active.get(agent)
         if not previous:
