@@ -90,13 +90,25 @@ def group_messages(spec: CoreSpec, state: CoreState, xp) -> Any:
         current = _rows(state.current, group.count, xp)
         eta_dot = model.derivative(x, applied, zero_dist, current, group.params_nominal, xp)
         # One gather from [x, ẋ, 0]: the zero column stands for components the model lacks.
-        width, zero_column = x.shape[-1], x.shape[-1] + eta_dot.shape[-1]
-        layout = group.pose5_index
-        index = [zero_column if j is None else j for j in layout]
-        index += [zero_column if j is None else width + j for j in layout]
+        index = _message_index(group.pose5_index, x.shape[-1], eta_dot.shape[-1])
         zero = xp.zeros((group.count, 1), dtype=x.dtype)
         rows.append(xp.concatenate([x, eta_dot, zero], axis=-1)[:, index])
     return xp.concatenate(rows, axis=0)
+
+
+@functools.lru_cache(maxsize=64)
+def _message_index(layout: tuple, width: int, rate_width: int) -> np.ndarray:
+    """(10,) read-only columns of ``[x, ẋ, 0]`` holding a group's ``[pose5, pose5 rates]``.
+
+    ``layout`` is ``GroupSpec.pose5_index`` (None: a component the model lacks, read from the
+    zero column); ``width`` and ``rate_width`` are the widths of x and ẋ.
+    """
+    zero_column = width + rate_width
+    index = [zero_column if j is None else j for j in layout]
+    index += [zero_column if j is None else width + j for j in layout]
+    index = np.asarray(index, dtype=int)
+    index.flags.writeable = False
+    return index
 
 
 def leader_message(state: CoreState, xp) -> Any:

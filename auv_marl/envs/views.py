@@ -102,6 +102,7 @@ class ChannelLinks(NamedTuple):
     senders: tuple  # per agent: (k_i,) in-neighbour node ids (0 = leader), ascending
     weights: tuple  # per agent: (k_i,) graph weights a_ij (b_i for the leader)
     padded: np.ndarray  # (N, max k_i) senders, right-padded with node 0 (sliced away)
+    receivers: np.ndarray  # (N, 1) receiving node ids 1..N (the row index of the gathers)
 
 
 def link_tables(spec: CoreSpec) -> tuple[ChannelLinks, ...]:
@@ -124,7 +125,9 @@ def link_tables(spec: CoreSpec) -> tuple[ChannelLinks, ...]:
         for i, ids in enumerate(senders):
             padded[i, : len(ids)] = ids
         padded.flags.writeable = False
-        tables.append(ChannelLinks(tuple(senders), tuple(weights), padded))
+        receivers = np.arange(1, spec.n_followers + 1)[:, None]
+        receivers.flags.writeable = False
+        tables.append(ChannelLinks(tuple(senders), tuple(weights), padded, receivers))
     return tuple(tables)
 
 
@@ -148,7 +151,11 @@ def build_views(
     pos, psi, est = perception.positions, perception.headings, perception.leader
     t = state.step * spec.dt
     offsets = perception.offsets
-    offset_rates = (core.formation_offsets(spec, t + spec.dt, est.heading, np) - offsets) / spec.dt
+    if spec.static_base_offsets is None:
+        ahead = core.formation_offsets(spec, t + spec.dt, est.heading, np)
+    else:  # time-invariant offsets: δ_i(t + dt) is δ_i(t) for the same heading, bit for bit
+        ahead = offsets
+    offset_rates = (ahead - offsets) / spec.dt
     desired = np.where(spec.vertical_weight > 0, est.position + offsets, pos)
     desired_velocity = est.velocity + offset_rates
     rel, dist, valid = (
@@ -163,10 +170,9 @@ def build_views(
     wanted = None if agents is None else set(agents)
     held = []  # per channel: payload (N, k, 10), age (N, k), valid (N, k), every agent at once
     for ch_state, table in zip(state.channels, links):
-        receivers = np.arange(1, spec.n_followers + 1)[:, None]
-        sent = ch_state.held_send_step[receivers, table.padded]
+        sent = ch_state.held_send_step[table.receivers, table.padded]
         got = sent >= 0
-        payload = np.asarray(ch_state.held_payload[receivers, table.padded])
+        payload = np.asarray(ch_state.held_payload[table.receivers, table.padded])
         held.append((payload, np.where(got, state.step - sent, 0), got))
     views = {}
     for group, x, applied in zip(spec.groups, state.groups, state.applied):

@@ -15,6 +15,7 @@ the field is built; the query points may be JAX arrays or tracers.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -310,12 +311,24 @@ def select_nearest(
             [xp.full(batch + (missing, 1), math.inf), xp.zeros(batch + (missing, 3))], axis=-1
         )
         ranked = xp.concatenate([ranked, xp.asarray(pad, dtype=ranked.dtype)], axis=-2)
-    index = xp.argsort(ranked[..., 0], axis=-1, stable=True)[..., :k]
-    ranked = xp.take_along_axis(ranked, index[..., None], axis=-2)  # (..., k, 4)
+    if xp is np and ranked.ndim == 3:  # (m, K, 4): the same gather by integer indexing
+        index = ranked[..., 0].argsort(axis=-1, kind="stable")[:, :k]
+        ranked = ranked[_row_index(ranked.shape[0]), index]  # (m, k, 4)
+    else:
+        index = xp.argsort(ranked[..., 0], axis=-1, stable=True)[..., :k]
+        ranked = xp.take_along_axis(ranked, index[..., None], axis=-2)  # (..., k, 4)
     mask = ranked[..., 0] < math.inf
     distances = xp.where(mask, ranked[..., 0], 0.0)
     rel_vectors = xp.where(mask[..., None], ranked[..., 1:], 0.0)
     return rel_vectors, distances, mask
+
+
+@functools.lru_cache(maxsize=64)
+def _row_index(m: int) -> np.ndarray:
+    """(m, 1) row numbers 0..m−1 (read-only), pairing each row with its own sorted columns."""
+    rows = np.arange(m)[:, None]
+    rows.flags.writeable = False
+    return rows
 
 
 # ------------------------------------------------------------------------------ config
