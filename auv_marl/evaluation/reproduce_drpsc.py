@@ -51,12 +51,15 @@ def make_scenario_env(disturbance_scale: float = 1.0, max_steps: int | None = No
     import auv_marl
 
     scenario = auv_marl.load_scenario(SCENARIO)
-    extra = {"scale": disturbance_scale} if disturbance_scale != 1.0 else {}
-    team = tuple(dataclasses.replace(g, disturbance={
-        **g.disturbance, **extra,
-        **({"pitch_yaw": True} if pitch_yaw and g.disturbance.get("type") == "drpsc_auv"
-           else {})}) for g in scenario.team)
-    scenario = dataclasses.replace(scenario, team=team)
+    team = []
+    for group in scenario.team:
+        disturbance = dict(group.disturbance)
+        if disturbance_scale != 1.0:
+            disturbance["scale"] = disturbance_scale
+        if pitch_yaw and disturbance.get("type") == "drpsc_auv":
+            disturbance["pitch_yaw"] = True
+        team.append(dataclasses.replace(group, disturbance=disturbance))
+    scenario = dataclasses.replace(scenario, team=tuple(team))
     if max_steps is not None:
         scenario = dataclasses.replace(scenario, max_steps=max_steps)
     return auv_marl.make_env(scenario)
