@@ -213,6 +213,11 @@ class Scenario:
     collision_radius: float = 1.0  # [m] R_o: inter-vehicle distances below it are collisions
     vehicle_radius: float = 0.5  # [m] obstacle signed distances below it are collisions
     terminate_on_collision: bool = True
+    # [m] half-width of a uniform per-episode perturbation of every follower's initial
+    # position (x, y and, where the model has it, z), drawn from the episode seed after all
+    # other initial draws; 0 leaves episodes untouched. Closed-loop claims are measured as
+    # rates over starts perturbed this way (e.g. 1e-6 m swamps last-bit rounding).
+    initial_position_jitter: float = 0.0
     baseline: dict = field(default_factory=dict)  # scenario-specific baseline settings
 
     def __post_init__(self) -> None:
@@ -224,6 +229,11 @@ class Scenario:
             raise ValueError("team: at least one vehicle group is required")
         if self.collision_radius < 0 or self.vehicle_radius < 0:
             raise ValueError("collision_radius and vehicle_radius must be >= 0")
+        jitter = self.initial_position_jitter
+        if not (math.isfinite(jitter) and jitter >= 0):
+            raise ValueError(
+                f"initial_position_jitter: expected a finite number >= 0, got {jitter}"
+            )
 
     @property
     def n_followers(self) -> int:

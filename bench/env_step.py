@@ -136,6 +136,23 @@ def batched_rates(n_envs: int, seconds: float, repeats: int) -> tuple[float, flo
     return env_rate, physics_rate
 
 
+def mpe_simple_spread():
+    """The newest ``simple_spread_vN`` module of the installed mpe2 (v3 until 1.1, v4 in 1.2)."""
+    import importlib
+    import pkgutil
+
+    import mpe2
+
+    versions = sorted(
+        int(m.name.rsplit("_v", 1)[1])
+        for m in pkgutil.iter_modules(mpe2.__path__)
+        if m.name.startswith("simple_spread_v")
+    )
+    if not versions:
+        raise ImportError(f"mpe2 {getattr(mpe2, '__version__', '?')} has no simple_spread_vN")
+    return importlib.import_module(f"mpe2.simple_spread_v{versions[-1]}")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seconds", type=float, default=1.0)
@@ -143,14 +160,14 @@ def main() -> None:
     parser.add_argument("--n-envs", type=int, default=4096)
     args = parser.parse_args()
 
-    from mpe2 import simple_spread_v3
-
     import auv_marl
 
+    simple_spread = mpe_simple_spread()
     mpe = median_rate(
-        lambda: simple_spread_v3.parallel_env(N=3, max_cycles=25), args.seconds, args.repeats
+        lambda: simple_spread.parallel_env(N=3, max_cycles=25), args.seconds, args.repeats
     )
-    print(f"mpe2 simple_spread N=3 (reference)           {mpe:10.0f} env-steps/s")
+    name = simple_spread.__name__.rsplit(".", 1)[1]
+    print(f"mpe2 {name} N=3 (reference)        {mpe:10.0f} env-steps/s")
     for scenario in ("training_small", "stress_hetero_16"):
         for backend in ("numpy", "jax"):
             rate = median_rate(

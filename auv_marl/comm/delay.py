@@ -19,9 +19,14 @@ Every model is a frozen, validated, hashable dataclass with two methods:
 A delay of ``d`` steps means a message sent at step ``k`` is delivered at step ``k + d``
 (``d = 0``: visible right after the sending step). See :mod:`auv_marl.comm.network`.
 
-Floating-point care: ``floor``/``ceil`` are taken with a tolerance of ``1e-9`` steps, so that
-e.g. ``1 + sin(2 pi)`` (which is ``0.99999999999999978`` in float64) counts as 1 step, and a
-time compared against ``start_time`` is given ``1e-9`` s of slack.
+Floating-point care: the same delays come out under float64 (numpy) and float32 (JAX's
+default), so that a policy trained on the batched JAX env is evaluated on the env it saw.
+``floor``/``ceil`` of a step count are taken with a tolerance that covers float32 rounding of
+the computed value (:func:`_steps_tolerance`: 32 float32 ulps of its magnitude, and at least
+``1e-6`` steps), so that e.g. ``1 + cos(pi t / 2)`` at ``t = 3`` (``0.9999999999999998`` in
+float64, ``0.99999994`` or ``1.0000001`` in float32) counts as 1 step on both backends; a
+send time compared against ``start_time`` is given a slack of ``1e-3 dt`` (send times are
+multiples of ``dt``, so this only absorbs rounding of ``step · dt``).
 """
 
 from __future__ import annotations
@@ -33,8 +38,19 @@ from typing import Any, ClassVar, Protocol
 from auv_marl.comm._checks import check_float, check_int
 
 _EPS = 1e-9
+_F32_ULP = 2.0**-23  # float32 spacing at 1.0
 MAX_DELAY_STEPS = 2**30
 """Largest delay (in steps) any model returns; larger values are clipped to this."""
+
+
+def _steps_tolerance(magnitude: Any) -> Any:
+    """Slack for floor/ceil of a step count whose terms have size ``magnitude`` [steps].
+
+    32 float32 ulps of ``magnitude`` (a float32 ``cos``/product/quotient is within a few ulps
+    of its float64 value) and at least ``1e-6`` steps; used by both backends, so float64 and
+    float32 agree except within float32 rounding of a non-integer ``± tolerance``.
+    """
+    return 1e-6 + 32.0 * _F32_ULP * magnitude
 
 
 def _to_steps(value: Any, shape: tuple[int, ...], xp: Any) -> Any:
@@ -133,9 +149,13 @@ class TimeVaryingDelay:
 
     def steps(self, t: Any, dt: Any, distances: Any, uniform_noise: Any, xp: Any) -> Any:
         """Return ``d(t)`` broadcast to ``distances.shape`` (int32); ``t`` may be traced."""
-        wave = self.offset + self.amplitude * xp.cos(self.angular_frequency * t + self.phase)
-        active = t + _EPS >= self.start_time
-        return _to_steps(xp.where(active, xp.floor(wave + _EPS), 0.0), distances.shape, xp)
+        angle = self.angular_frequency * t + self.phase
+        wave = self.offset + self.amplitude * xp.cos(angle)
+        # cos of a float32 angle is off by up to |angle|·ulp: scale the slack with it.
+        slack = _steps_tolerance(abs(self.offset) + abs(self.amplitude) * (1.0 + xp.abs(angle)))
+        active = t + 1e-3 * dt >= self.start_time
+        steps = xp.minimum(xp.floor(wave + slack), float(self.max_delay_steps(dt, math.inf)))
+        return _to_steps(xp.where(active, steps, 0.0), distances.shape, xp)
 
     def max_delay_steps(self, dt: float | None, max_range: float) -> int:
         """Return ``max(0, floor(offset + |amplitude|))``."""
@@ -204,12 +224,12 @@ class AcousticDelay:
 
     def steps(self, t: Any, dt: Any, distances: Any, uniform_noise: Any, xp: Any) -> Any:
         """Return the propagation delay per link, shape ``distances.shape`` (int32)."""
-        seconds = distances / self.sound_speed + self.processing_s
-        return _to_steps(xp.ceil(seconds / dt - _EPS), distances.shape, xp)
+        in_steps = (distances / self.sound_speed + self.processing_s) / dt
+        return _to_steps(xp.ceil(in_steps - _steps_tolerance(in_steps)), distances.shape, xp)
 
     def max_delay_steps(self, dt: float | None, max_range: float) -> int | None:
         """Return the delay at ``max_range``, or ``None`` if ``dt`` is None or range infinite."""
         if dt is None or math.isinf(max_range):
             return None
-        seconds = max_range / self.sound_speed + self.processing_s
-        return max(0, math.ceil(seconds / dt - _EPS))
+        in_steps = (max_range / self.sound_speed + self.processing_s) / dt
+        return max(0, math.ceil(in_steps - _steps_tolerance(in_steps)))

@@ -65,6 +65,7 @@ class GroupSpec:
     agent_names: tuple[str, ...]
     input_limit: np.ndarray  # (input_dim,) symmetric saturation bound
     pose5_index: tuple
+    position_index: tuple[int, ...]  # state indices of x, y (and z where the model has it)
     disturbance: Any  # world.ocean disturbance or None
     uncertainty: float
     initial_states: np.ndarray | None  # (count, state_dim) or None
@@ -334,6 +335,7 @@ def build_core_spec(scenario: Scenario) -> CoreSpec:
                 agent_names=names[start : start + gspec.count],
                 input_limit=np.asarray(model.input_limit(params), float),
                 pose5_index=POSE5_INDEX[model.name],
+                position_index=tuple(i for i in POSE5_INDEX[model.name][:3] if i is not None),
                 disturbance=disturbance,
                 uncertainty=gspec.uncertainty,
                 initial_states=init,

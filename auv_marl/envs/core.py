@@ -614,6 +614,28 @@ def total_reward(spec: CoreSpec, components: dict, xp):
     return (1.0 - share) * own + share * xp.mean(own)
 
 
+def jitter_initial_positions(spec: CoreSpec, group_states: tuple, unit_draws: tuple, xp=np):
+    """Add ``initial_position_jitter · draw`` to each follower's initial x, y (and z).
+
+    Args:
+        spec: Core spec; ``spec.scenario.initial_position_jitter`` is the half-width [m].
+        group_states: Per group, ``(count, state_dim)`` initial states.
+        unit_draws: Per group, ``(count, len(group.position_index))`` draws uniform on [−1, 1].
+        xp: Array namespace.
+
+    Returns:
+        The perturbed group states (new arrays; the inputs are not modified).
+
+    """
+    jitter = spec.scenario.initial_position_jitter
+    out = []
+    for group, state, draw in zip(spec.groups, group_states, unit_draws):
+        select = np.zeros((len(group.position_index), group.model.state_dim))
+        select[np.arange(len(group.position_index)), group.position_index] = 1.0
+        out.append(xp.asarray(state) + jitter * (xp.asarray(draw) @ xp.asarray(select)))
+    return tuple(out)
+
+
 def initial_state(
     spec: CoreSpec, group_states: tuple, current, noise: CoreNoise, xp=np
 ) -> CoreState:
@@ -656,6 +678,7 @@ __all__ = [
     "Perception",
     "StepTerms",
     "initial_state",
+    "jitter_initial_positions",
     "leader_estimate",
     "observe",
     "perceive",

@@ -211,6 +211,11 @@ class FormationEnv(ParallelEnv):
         current = spec.initial_current
         if spec.current_model is not None and hasattr(spec.current_model, "initial"):
             current = np.asarray(spec.current_model.initial(self._rng), float)
+        if spec.scenario.initial_position_jitter > 0:
+            draws = tuple(
+                self._rng.uniform(-1.0, 1.0, (g.count, len(g.position_index))) for g in spec.groups
+            )
+            states = list(core.jitter_initial_positions(spec, tuple(states), draws, np))
         self._params = tuple(params)
         self._state = core.initial_state(spec, tuple(states), current, self._noise(), np)
         self._perception = _read_only(core.perceive(spec, self._state, np))

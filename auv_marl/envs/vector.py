@@ -184,6 +184,13 @@ class BatchedFormationEnv:
             current = current + spec.current_model.sigma * jax.random.normal(
                 jax.random.fold_in(keys[0], 1), (3,)
             )
+        if spec.scenario.initial_position_jitter > 0:
+            jitter_keys = jax.random.split(jax.random.fold_in(keys[0], 2), len(spec.groups))
+            draws = tuple(
+                jax.random.uniform(k, (g.count, len(g.position_index)), minval=-1.0, maxval=1.0)
+                for g, k in zip(spec.groups, jitter_keys)
+            )
+            states = list(core.jitter_initial_positions(spec, tuple(states), draws, jnp))
         state = core.initial_state(spec, tuple(states), current, self._noise(keys[0]), jnp)
         return state._replace(
             step=jnp.asarray(0, dtype=jnp.int32),

@@ -117,3 +117,35 @@ def test_gilbert_elliott_bursts():
     assert abs(history.mean() - stationary) < 0.02
     # far burstier than independent loss at the same rate (mean burst 1/(1 - 1/6) = 1.2)
     assert mean_burst > 3.0
+
+
+@pytest.mark.parametrize("dt", [0.5, 0.1, 0.05])
+def test_time_varying_delay_float32_equals_float64(dt):
+    """Over 20,000 send steps the float32 (JAX default) delays equal the float64 ones.
+
+    ``1 + cos(pi t / 2)`` hits integers at every multiple of 1 s; a float32 cos of an angle of
+    size |a| is off by ~|a|·2⁻²⁴, which a fixed 1e-9 slack turned into a step less.
+    """
+    import jax.numpy as jnp
+
+    steps = np.arange(20_000)
+    for model in (TimeVaryingDelay(1.0, 1.0, math.pi / 2, start_time=4.0),
+                  TimeVaryingDelay(1.0, 1.0, math.pi / 2, -math.pi / 2, 4.0)):
+        ref = model.steps(steps * dt, dt, np.zeros(steps.shape), None, np)
+        low = model.steps(jnp.asarray(steps, jnp.float32) * jnp.float32(dt), dt,
+                          jnp.zeros(steps.shape), None, jnp)
+        mismatch = np.flatnonzero(np.asarray(low) != ref)
+        assert mismatch.size == 0, f"{model}: float32 differs at steps {mismatch[:5]}"
+        assert set(np.unique(ref)) == {0, 1, 2}
+
+
+def test_acoustic_delay_float32_equals_float64_at_integer_boundaries():
+    """Processing 0.2 s at dt 0.05 s is 4 steps exactly (4.000000000000001 in float64)."""
+    import jax.numpy as jnp
+
+    model = AcousticDelay(1500.0, 0.2)
+    dist = np.array([0.0, 75.0, 150.0, 10.0, 59.99])  # 75 m = 1 step of flight exactly
+    ref = model.steps(0.0, 0.05, dist, dist, np)
+    low = model.steps(0.0, 0.05, jnp.asarray(dist, jnp.float32), None, jnp)
+    assert ref.tolist() == [4, 5, 6, 5, 5] and np.asarray(low).tolist() == ref.tolist()
+    assert model.max_delay_steps(0.05, 150.0) == 6 == ref.max()

@@ -117,3 +117,50 @@ def test_pickle_of_a_rendering_env_drops_the_renderer():
     env.render()
     clone = pickle.loads(pickle.dumps(env))
     assert clone.render().shape == env.render().shape
+
+
+@pytest.mark.parametrize("scenario", ["pt_adrc_spiral_dive", "drpsc_auv_usv", "training_small"])
+def test_initial_position_jitter_moves_positions_only_and_is_seeded(scenario):
+    """Perturbed starts: x, y (z) move by at most the jitter, nothing else; 0 changes nothing."""
+    def start(seed, **overrides):
+        env = auv_marl.make_env(scenario, **overrides)
+        env.reset(seed=seed)
+        return env, [np.asarray(g).copy() for g in env.core_state.groups]
+
+    env, base = start(4)
+    _, zero = start(4, initial_position_jitter=0.0)
+    _, moved = start(4, initial_position_jitter=1e-3)
+    _, again = start(4, initial_position_jitter=1e-3)
+    _, other = start(5, initial_position_jitter=1e-3)
+    for group, b, z, m, a, o in zip(env.spec_core.groups, base, zero, moved, again, other):
+        assert np.array_equal(b, z)
+        assert np.array_equal(m, a), "same seed, same jitter: the same start"
+        delta = m - b
+        position = list(group.position_index)
+        rest = [i for i in range(delta.shape[1]) if i not in position]
+        assert np.all(delta[:, rest] == 0.0)
+        assert 0 < np.max(np.abs(delta[:, position])) <= 1e-3
+        if group.initial_states is not None:  # fixed starts: another seed, another draw
+            assert not np.array_equal(m, o)
+
+
+def test_initial_position_jitter_in_the_batched_jax_env():
+    from auv_marl.envs.vector import BatchedFormationEnv
+
+    plain = BatchedFormationEnv("pt_adrc_spiral_dive", n_envs=3, seed=0)
+    jittered = BatchedFormationEnv("pt_adrc_spiral_dive", n_envs=3, seed=0,
+                                   initial_position_jitter=1e-2)
+    plain.reset(seed=0)
+    jittered.reset(seed=0)
+    delta = np.asarray(jittered.state.groups[0]) - np.asarray(plain.state.groups[0])
+    assert np.all(delta[..., 3:] == 0.0)
+    assert 0 < np.max(np.abs(delta[..., :3])) <= 1e-2 * (1 + 1e-6)
+    assert not np.allclose(delta[0], delta[1]), "each copy draws its own perturbation"
+
+
+@pytest.mark.parametrize("value", [-1e-6, float("nan"), float("inf")])
+def test_initial_position_jitter_must_be_finite_and_non_negative(value):
+    from auv_marl.config import ConfigError
+
+    with pytest.raises(ConfigError, match="initial_position_jitter"):
+        auv_marl.make_env("training_small", initial_position_jitter=value)

@@ -62,6 +62,63 @@ def test_vmapped_jax_core_matches_numpy_for_500_steps(scenario):
         np.testing.assert_allclose(obs_np, obs_j, atol=1e-5)
 
 
+FLOAT32_STEPS = 100
+
+
+@pytest.mark.parametrize("scenario", auv_marl.list_scenarios())
+def test_float32_jax_core_delivers_the_same_messages_as_numpy(scenario):
+    """JAX's default float32 (where policies train) sees the env of the numpy float64 one.
+
+    Same start, actions and channel noise: every integer/bool leaf of the state (message
+    send and arrival steps, deliveries, losses, transmissions, burst states) is equal at every
+    step, and every float leaf stays within float32 accumulation (relative 1e-4). The random
+    controls are mild (±0.3 of the limits) so that no 5-DOF AUV pitches through θ = ±π/2,
+    where ψ̇ = r / cos θ amplifies any rounding difference (checked below, so the test cannot
+    pass on a trajectory that left the well-conditioned region).
+    """
+    env = auv_marl.make_env(scenario)
+    env.reset(seed=3)
+    spec, params = env.spec_core, env.episode_params
+    rng = np.random.default_rng(7)
+    state_np = env.core_state
+    state_j = jax.tree_util.tree_map(jnp.asarray, state_np)
+    step_j = jax.jit(
+        lambda s, a, n: _step_output(spec, s, params, *split_actions(spec, a, jnp), n, jnp)
+    )
+    worst_float, worst_obs = 0.0, 0.0
+    for k in range(FLOAT32_STEPS):
+        actions = rng.uniform(-0.3, 0.3, (spec.n_followers, spec.max_input_dim + 1))
+        actions[:, -1] = rng.uniform(-1.0, 1.0, spec.n_followers)  # transmit about half the time
+        noise = core.CoreNoise(
+            tuple(sample_channel_noise(rng, spec.n_followers + 1) for _ in spec.channels),
+            rng.standard_normal(3),
+        )
+        state_np = core.transition(spec, state_np, params, *split_actions(spec, actions, np),
+                                   noise, np)
+        out = step_j(state_j, jnp.asarray(actions, jnp.float32),
+                     jax.tree_util.tree_map(jnp.asarray, noise))
+        state_j = out.state
+        assert out.observation.dtype == jnp.float32
+        for path_a, b in zip(jax.tree_util.tree_flatten_with_path(state_np)[0],
+                             jax.tree_util.tree_leaves(state_j)):
+            path, a = path_a
+            a, b = np.asarray(a), np.asarray(b)
+            if a.dtype.kind == "f":
+                worst_float = max(worst_float,
+                                  float(np.max(np.abs(a - b) / (1.0 + np.abs(a)), initial=0.0)))
+            else:
+                assert np.array_equal(a, b), (
+                    f"{scenario} step {k}: {jax.tree_util.keystr(path)} differs "
+                    f"(float32 vs float64) at {np.argwhere(a != b)[:3].tolist()}")
+        worst_obs = max(worst_obs, float(np.max(np.abs(
+            core.observe(spec, state_np, np) - np.asarray(out.observation)))))
+    assert worst_float < 1e-4, f"{scenario}: relative float32 drift {worst_float:.2e}"
+    assert worst_obs < 1e-3, f"{scenario}: observation drift {worst_obs:.2e}"
+    for group, gspec in zip(state_np.groups, spec.groups):
+        if gspec.pose5_index[3] is not None and gspec.model.name != "double_integrator_auv":
+            assert np.max(np.abs(np.asarray(group)[:, gspec.pose5_index[3]])) < 1.3
+
+
 def test_jax_backend_env_reproduces_numpy_env_rollout():
     """FormationEnv(backend='jax') under x64 follows the numpy env step by step."""
     with jax.enable_x64(True):
