@@ -15,16 +15,9 @@ from typing import Any
 
 import gymnasium
 
-from auv_marl.scenario import Scenario, list_scenarios
+from auv_marl.scenario import ENV_VERSION, Scenario, list_scenarios, scenario_env_id
 
-ENV_VERSION = 0
 FORMATION_ID = f"auv_marl/Formation-v{ENV_VERSION}"
-
-
-def scenario_env_id(name: str) -> str:
-    """Return the versioned id of a bundled scenario, e.g. ``auv_marl/EmpcObstacles-v0``."""
-    camel = "".join(part.capitalize() for part in name.split("_"))
-    return f"auv_marl/{camel}-v{ENV_VERSION}"
 
 
 def list_env_ids() -> list[str]:

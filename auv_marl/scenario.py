@@ -251,6 +251,15 @@ class Scenario:
         return tuple(names)
 
 
+ENV_VERSION = 0  # version of the env ids (``auv_marl/<CamelCaseName>-v0``)
+
+
+def scenario_env_id(name: str) -> str:
+    """Return the versioned id of a bundled scenario, e.g. ``auv_marl/EmpcObstacles-v0``."""
+    camel = "".join(part.capitalize() for part in name.split("_"))
+    return f"auv_marl/{camel}-v{ENV_VERSION}"
+
+
 def list_scenarios() -> list[str]:
     """Names of the bundled scenarios, sorted."""
     return sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))

@@ -20,7 +20,7 @@ from auv_marl.envs import core
 from auv_marl.envs.build import MODEL_ORDER, build_core_spec
 from auv_marl.envs.metrics import EpisodeMetrics
 from auv_marl.envs.views import LocalView, build_views, link_tables
-from auv_marl.scenario import Scenario, load_scenario
+from auv_marl.scenario import Scenario, load_scenario, scenario_env_id
 
 ACTION_MODES = ("control", "trigger")
 BACKENDS = ("numpy", "jax")
@@ -87,7 +87,7 @@ class FormationEnv(ParallelEnv):
     ``terminate_on_collision``) or on a numerical failure (non-finite state:
     ``infos[agent]["numerical_failure"] = True``, the last finite observation is returned, and
     the env must be reset). ``truncated`` for every agent at ``max_steps``. Finished agents
-    leave ``agents``; ``infos[agent]["episode"]`` then holds the episode metrics.
+    leave ``agents``; ``infos[agent]["episode_metrics"]`` then holds the episode metrics.
 
     ``state()`` is the privileged global state (float32): leader (8), every group's state
     flattened, and the time.
@@ -139,6 +139,11 @@ class FormationEnv(ParallelEnv):
             )
         self.scenario = load_scenario(scenario, **overrides)
         self.spec_core = build_core_spec(self.scenario)
+        self.metadata = {
+            **self.metadata,
+            "name": scenario_env_id(self.scenario.name),
+            "render_fps": max(1, round(1.0 / self.scenario.dt)),
+        }
         self.action_mode = action_mode
         self.backend = backend
         self._jax_step = None
@@ -217,6 +222,8 @@ class FormationEnv(ParallelEnv):
             )
             states = list(core.jitter_initial_positions(spec, tuple(states), draws, np))
         self._params = tuple(params)
+        if self._renderer is not None:
+            self._renderer.clear_trails()
         self._state = core.initial_state(spec, tuple(states), current, self._noise(), np)
         self._perception = _read_only(core.perceive(spec, self._state, np))
         self._obs = core.observe(spec, self._state, np, self._perception)
@@ -265,7 +272,7 @@ class FormationEnv(ParallelEnv):
             }
             self._metrics.numerical_failure = failure
             for a in agents:
-                infos[a]["episode"] = self._metrics.summary()
+                infos[a]["episode_metrics"] = self._metrics.summary()
             self.agents = []
             return observations, rewards, terminations, truncations, infos
 
@@ -304,7 +311,7 @@ class FormationEnv(ParallelEnv):
         if terminated or truncated:
             summary = self._metrics.summary()
             for a in agents:
-                infos[a]["episode"] = summary
+                infos[a]["episode_metrics"] = summary
             self.agents = []
         if self.render_mode == "human":
             self.render()
@@ -488,11 +495,14 @@ class FormationEnv(ParallelEnv):
         if self.render_mode is None:
             gymnasium.logger.warn("render() called without a render_mode; nothing to render")
             return None
+        if self._state is None:
+            raise RuntimeError("call reset() before render()")
         from auv_marl.envs.render import Renderer
 
         if self._renderer is None:
             self._renderer = Renderer(self.spec_core, human=self.render_mode == "human")
-        return self._renderer.draw(self._state, self._metrics)
+        frame = self._renderer.draw(self._state, self._metrics)
+        return None if self.render_mode == "human" else frame
 
     def close(self) -> None:
         """Release the renderer."""

@@ -52,8 +52,10 @@ class TrackingEnv(gymnasium.Env):
       effort terms; each term in ``info["reward_terms"]``).
     - **Episode end**: ``terminated`` on a collision (``terminate_on_collision``) or a
       numerical failure (``info["numerical_failure"] is True``); ``truncated`` at
-      ``max_steps``. ``info`` is the agent's FormationEnv info dict (with ``"episode"``
-      metrics at the end). Stepping a finished episode raises ``ValueError``; call reset.
+      ``max_steps``. ``info`` is the agent's FormationEnv info dict (with
+      ``"episode_metrics"`` at the end; ``"episode"`` is left to Gymnasium's
+      ``RecordEpisodeStatistics`` and SB3's ``Monitor``, which reserve it). Stepping a
+      finished episode raises ``ValueError``; call reset.
     - ``reset(seed=s)`` seeds the inner env (same seed, same episode); ``options`` is
       accepted and ignored.
 
@@ -138,7 +140,7 @@ class CentralizedEnv(gymnasium.Env):
       terminated (collision with ``terminate_on_collision``, or numerical failure),
       ``truncated`` at ``max_steps``.
     - ``info``: ``"agents"`` (the per-agent info dicts), ``"reward_terms"``,
-      ``"numerical_failure"`` (bool), and ``"episode"`` (metrics) at the end.
+      ``"numerical_failure"`` (bool), and ``"episode_metrics"`` at the end.
 
     Version history: v0 — first release.
     """
@@ -205,9 +207,11 @@ class CentralizedEnv(gymnasium.Env):
             "reward_terms": terms,
             "numerical_failure": any(i.get("numerical_failure", False) for i in infos.values()),
         }
-        episode = next((i["episode"] for i in infos.values() if "episode" in i), None)
+        episode = next(
+            (i["episode_metrics"] for i in infos.values() if "episode_metrics" in i), None
+        )
         if episode is not None:
-            info["episode"] = episode
+            info["episode_metrics"] = episode
         return (
             self._flat(observations),
             reward,

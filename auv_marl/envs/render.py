@@ -49,6 +49,11 @@ class Renderer:
         self.trails: list[np.ndarray] = []
         self.leader_trail: list[np.ndarray] = []
 
+    def clear_trails(self) -> None:
+        """Forget the drawn trails (a new episode starts)."""
+        self.trails = []
+        self.leader_trail = []
+
     def draw(self, state: core.CoreState, metrics=None) -> np.ndarray:
         """Render ``state``; returns the RGB frame."""
         spec = self.spec

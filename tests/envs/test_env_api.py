@@ -128,6 +128,53 @@ def test_render_rgb_array_frame():
     env.close()
 
 
+def test_render_needs_reset_and_frames_do_not_depend_on_earlier_episodes():
+    def frame_after_reset(env, seed):
+        env.reset(seed=seed)
+        return env.render()
+
+    fresh = auv_marl.make_env("training_small", render_mode="rgb_array")
+    with pytest.raises(RuntimeError, match=r"reset\(\)"):
+        fresh.render()
+    used = auv_marl.make_env("training_small", render_mode="rgb_array")
+    used.reset(seed=0)
+    for _ in range(30):
+        used.step({a: used.action_space(a).sample() for a in used.agents})
+        used.render()
+    assert np.array_equal(frame_after_reset(fresh, 1), frame_after_reset(used, 1)), (
+        "trails of the previous episode were drawn into the new one")
+
+
+def test_human_render_returns_none():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    env = auv_marl.make_env("training_small", render_mode="human", max_steps=FAST)
+    env.reset(seed=0)
+    assert env.render() is None
+    env.close()
+
+
+@pytest.mark.parametrize("scenario", ["training_small", "pt_adrc_spiral_dive", "lmi_spiral_delay"])
+def test_metadata_names_the_scenario_and_plays_at_real_time(scenario):
+    env = auv_marl.make_env(scenario)
+    assert env.metadata["name"] == auv_marl.registry.scenario_env_id(scenario)
+    assert env.metadata["render_fps"] == max(1, round(1.0 / env.scenario.dt))
+    assert type(env).metadata["name"] == "auv_marl/Formation-v0", "the class default stays"
+
+
+def test_gymnasium_make_with_the_module_prefix_needs_no_import():
+    """Gymnasium >= 1.0 loads no plugins; ``"auv_marl:<id>"`` imports the package itself."""
+    import subprocess
+    import sys
+
+    code = ("import gymnasium, sys; env = gymnasium.make('auv_marl:auv_marl/Tracking-v0'); "
+            "env.reset(seed=0); assert 'auv_marl' in sys.modules; "
+            "print(type(env.unwrapped).__name__)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "TrackingEnv"
+
+
 def test_bad_constructor_arguments_are_rejected():
     with pytest.raises(ValueError, match="action_mode"):
         auv_marl.make_env("training_small", action_mode="torque")

@@ -54,7 +54,7 @@ def test_diverging_scenario_terminates_with_numerical_failure():
         assert env.observation_space(agent).contains(obs[agent])
         # the last finite observation is returned
         np.testing.assert_array_equal(obs[agent], previous[agent])
-        assert infos[agent]["episode"]["numerical_failure"]
+        assert infos[agent]["episode_metrics"]["numerical_failure"]
     assert env.agents == []
     # the env keeps its last finite state (float64; it may exceed the float32 range)
     assert all(np.all(np.isfinite(x)) for x in env.core_state.groups)

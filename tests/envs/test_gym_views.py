@@ -57,7 +57,7 @@ def test_gymnasium_make_rollout_with_overrides(env_id):
         if terminated:
             break
         assert truncated is (k == 11)
-    assert terminated or "episode" in info
+    assert terminated or "episode_metrics" in info
 
 
 @pytest.mark.parametrize("env_id", IDS)
@@ -117,7 +117,7 @@ def test_tracking_terminates_on_collision():
     _, reward, terminated, truncated, info = view.step(np.zeros(5, np.float32))
     assert terminated and not truncated
     assert info["collided"] is True and info["reward_terms"]["collision"] < 0
-    assert "episode" in info
+    assert "episode_metrics" in info
     with pytest.raises(ValueError, match="auv_1"):
         view.step(np.zeros(5, np.float32))
     view.reset(seed=0)  # reset recovers
@@ -159,7 +159,7 @@ def test_centralized_matches_the_parallel_env(helpers):
         helpers.assert_identical(info["agents"], pinfo)
         assert info["reward_terms"]["formation"] == pytest.approx(
             sum(i["reward_terms"]["formation"] for i in pinfo.values()))
-    assert steps == 40 and tr and "episode" in info
+    assert steps == 40 and tr and "episode_metrics" in info
     with pytest.raises(ValueError, match="auv_1.*done"):
         view.step(np.zeros(view.action_space.shape, np.float32))
 

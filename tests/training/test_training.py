@@ -161,3 +161,35 @@ def test_bundled_trigger_saves_messages_without_losing_the_formation():
     assert rmse < 1.15 * reference
     again = run_episode(auv_marl.make_env("training_small"), LearnedTrigger(), 100_000)
     assert again["transmissions"] == learned[0]["transmissions"], "seeded sampling"
+
+
+def test_pettingzoo_docs_supersuit_recipe_trains_without_a_monitor():
+    """PettingZoo's SB3 tutorial, unmodified: SuperSuit vec env + PPO("MlpPolicy"), no VecMonitor.
+
+    SB3 reads ``info["episode"]["r"]`` whenever an ``"episode"`` key is present; the env used
+    to put its metrics there and PPO died with ``KeyError: 'r'`` at its first log dump.
+    """
+    import supersuit as ss
+    from stable_baselines3 import PPO
+
+    env = auv_marl.make_env("training_small", max_steps=8)
+    env = ss.pettingzoo_env_to_vec_env_v1(env)
+    env = ss.concat_vec_envs_v1(env, 2, num_cpus=0, base_class="stable_baselines3")
+    model = PPO("MlpPolicy", env, n_steps=16, batch_size=32, n_epochs=1, verbose=0)
+    model.learn(total_timesteps=2 * 16 * 6)  # episodes end inside every rollout
+    assert model.num_timesteps >= 192
+    env.close()
+
+
+def test_record_episode_statistics_over_the_gymnasium_views():
+    import gymnasium
+
+    for env_id in ("auv_marl/Tracking-v0", "auv_marl/Centralized-v0"):
+        env = gymnasium.wrappers.RecordEpisodeStatistics(
+            gymnasium.make(env_id, max_steps=5))
+        env.reset(seed=0)
+        for _ in range(5):
+            _, _, terminated, truncated, info = env.step(env.action_space.sample())
+            if terminated or truncated:
+                break
+        assert info["episode"]["l"] == 5 and "formation_rmse" in info["episode_metrics"]
