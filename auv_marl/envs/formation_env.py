@@ -193,6 +193,10 @@ class FormationEnv(ParallelEnv):
     def reset(self, seed: int | None = None, options: dict | None = None):
         """Start an episode; same seed and config give an identical episode."""
         if seed is not None:
+            if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)):
+                raise ValueError(f"reset: seed must be None or an int >= 0, got {seed!r}")
+            if seed < 0:
+                raise ValueError(f"reset: seed must be None or an int >= 0, got {seed}")
             self._rng = np.random.default_rng(seed)
         spec = self.spec_core
         params, states = [], []
@@ -233,7 +237,8 @@ class FormationEnv(ParallelEnv):
         self._metrics.record(self._state, terms, None, None)
         if self.base_controller is not None:
             self.base_controller.reset(self, None if seed is None else seed)
-        observations = {a: self._obs[i] for i, a in enumerate(self.possible_agents)}
+        returned = self._obs.copy()
+        observations = {a: returned[i] for i, a in enumerate(self.possible_agents)}
         infos = {a: {} for a in self.agents}
         return observations, infos
 
@@ -242,6 +247,10 @@ class FormationEnv(ParallelEnv):
         """Advance one step; see the class docstring for action semantics and episode end."""
         if self._state is None:
             raise RuntimeError("call reset() before step()")
+        if not self.agents:
+            raise RuntimeError(
+                f"the episode has ended ({self._end_reason()}); call reset() before step()"
+            )
         spec = self.spec_core
         self._check_agents(actions)
         if self.action_mode == "trigger":
@@ -252,9 +261,9 @@ class FormationEnv(ParallelEnv):
             stacked = self._stacked_actions(actions)
             if stacked is None:
                 controls = self._controls_from(actions, source="actions")
-                transmit = np.array(
-                    [float(np.asarray(actions[a], dtype=np.float64)[-1]) > 0 for a in self.agents]
-                )
+                transmit = np.array([
+                    self._action_array(a, actions[a], "actions")[-1] > 0 for a in self.agents
+                ])
             else:
                 controls = self._group_controls(stacked)
                 transmit = stacked[:, -1] > 0
@@ -267,8 +276,9 @@ class FormationEnv(ParallelEnv):
             infos = {a: {"numerical_failure": True, "failure": failure} for a in agents}
             terminations = {a: True for a in agents}
             truncations = {a: False for a in agents}
+            returned = self._obs.copy()
             observations = {
-                a: self._obs[i] for i, a in enumerate(self.possible_agents) if a in agents
+                a: returned[i] for i, a in enumerate(self.possible_agents) if a in agents
             }
             self._metrics.numerical_failure = failure
             for a in agents:
@@ -292,10 +302,11 @@ class FormationEnv(ParallelEnv):
         collided_each = np.asarray(terms.collided, dtype=bool).tolist()
         transmitted = np.asarray(transmit, dtype=bool).tolist()
         live = set(agents)
+        returned = self._obs.copy()  # the env keeps its own buffer: writes here change nothing
         for i, a in enumerate(self.possible_agents):
             if a not in live:
                 continue
-            observations[a] = self._obs[i]
+            observations[a] = returned[i]
             rewards[a] = totals[i]
             infos[a] = {
                 "reward_terms": {k: v[i] for k, v in named.items()},
@@ -378,10 +389,12 @@ class FormationEnv(ParallelEnv):
             raise ValueError(f"agent {missing[0]!r}: no action given (every live agent must act)")
 
     def _parse_trigger(self, agent: str, action: Any) -> bool:
-        value = np.asarray(action)
-        numeric = np.issubdtype(value.dtype, np.number) or value.dtype == np.bool_
+        value = np.asarray(action) if not isinstance(action, (dict, set)) else np.asarray(None)
+        numeric = value.dtype.kind in "iuf"  # Discrete(2): an int; bools and strings are not
         if value.shape not in ((), (1,)) or not numeric:
-            raise ValueError(f"agent {agent!r}: trigger action must be 0 or 1, got {action!r}")
+            raise ValueError(
+                f"agent {agent!r}: trigger action must be the int 0 or 1, got {action!r}"
+            )
         value = value.reshape(())
         if not np.isfinite(value) or value not in (0, 1):
             raise ValueError(f"agent {agent!r}: trigger action must be 0 or 1, got {action!r}")
@@ -395,9 +408,14 @@ class FormationEnv(ParallelEnv):
         """
         if len(self.agents) != len(self.possible_agents):
             return None
+        rows = [actions.get(a) for a in self.possible_agents]
+        # numpy arrays of real numbers only: strings, bools, complex and objects (which a
+        # stack would silently convert or upcast) go to the per-agent errors
+        if not all(isinstance(r, np.ndarray) and r.dtype.kind in "iuf" for r in rows):
+            return None
         try:
-            stacked = np.asarray([actions[a] for a in self.possible_agents], dtype=np.float64)
-        except (TypeError, ValueError, KeyError):
+            stacked = np.asarray(rows, dtype=np.float64)
+        except ValueError:
             return None
         expected = (len(self.possible_agents), self.spec_core.max_input_dim + 1)
         if stacked.shape != expected or not np.isfinite(stacked).all():
@@ -414,34 +432,56 @@ class FormationEnv(ParallelEnv):
 
     def _controls_from(self, actions: dict[str, Any], source: str) -> tuple:
         spec = self.spec_core
-        shape = (spec.max_input_dim + 1,)
         controls = []
         for group in spec.groups:
             rows = []
             for name in group.agent_names:
                 if name not in actions:
                     raise ValueError(f"agent {name!r}: {source} has no action for it")
-                a = np.asarray(actions[name], dtype=np.float64)
-                if a.shape != shape:
-                    raise ValueError(
-                        f"agent {name!r}: {source} action has shape {a.shape}, expected {shape}"
-                    )
-                if not np.all(np.isfinite(a)):
-                    raise ValueError(f"agent {name!r}: {source} action is not finite: {a.tolist()}")
+                a = self._action_array(name, actions[name], source)
                 rows.append(np.clip(a[: group.model.input_dim], -1.0, 1.0))
             controls.append(np.asarray(rows) * group.input_limit)
         return tuple(controls)
 
+    def _action_array(self, agent: str, action: Any, source: str) -> np.ndarray:
+        """One agent's control-mode action as a validated ``(m + 1,)`` float64 array."""
+        shape = (self.spec_core.max_input_dim + 1,)
+        try:
+            a = np.asarray(action)
+        except ValueError as error:  # ragged nested sequences
+            raise ValueError(
+                f"agent {agent!r}: {source} action is not an array: {error}"
+            ) from error
+        if a.dtype.kind not in "iuf":
+            raise ValueError(
+                f"agent {agent!r}: {source} action must be real numbers, got "
+                f"{type(action).__name__} of dtype {a.dtype} ({action!r:.60})"
+            )
+        if a.shape != shape:
+            raise ValueError(
+                f"agent {agent!r}: {source} action has shape {a.shape}, expected {shape}"
+            )
+        a = a.astype(np.float64, copy=False)
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"agent {agent!r}: {source} action is not finite: {a.tolist()}")
+        return a
+
+    def _end_reason(self) -> str:
+        if self._metrics is not None and self._metrics.numerical_failure:
+            return f"numerical failure: {self._metrics.numerical_failure}"
+        return "terminated or truncated"
+
     def _numerical_failure(self, state: core.CoreState) -> str:
-        if not np.isfinite(state.leader).all():
-            return "leader state is not finite"
+        # float32 is what observations and state() carry: beyond its range is a failure too.
+        if not (np.abs(state.leader) <= _FLOAT32_MAX).all():
+            return "leader state is not finite in float32"
         for group, x in zip(self.spec_core.groups, state.groups):
-            if np.isfinite(x).all():
+            if (np.abs(x) <= _FLOAT32_MAX).all():
                 continue
-            bad = ~np.all(np.isfinite(x), axis=1)
+            bad = ~np.all(np.abs(x) <= _FLOAT32_MAX, axis=1)
             if np.any(bad):
                 names = [group.agent_names[i] for i in np.flatnonzero(bad)]
-                return f"state of {', '.join(names)} is not finite"
+                return f"state of {', '.join(names)} is not finite in float32"
         return ""
 
     # ------------------------------------------------------------------ access
@@ -449,6 +489,13 @@ class FormationEnv(ParallelEnv):
         """Onboard information of each live agent (what scripted policies act on)."""
         if self._state is None:
             raise RuntimeError("call reset() before local_views()")
+        if agents is not None:
+            unknown = [a for a in agents if a not in self._group_of]
+            if unknown:
+                raise ValueError(
+                    f"local_views: unknown agent {unknown[0]!r} "
+                    f"(agents: {', '.join(self.possible_agents)})"
+                )
         if self._perception is None:
             self._perception = _read_only(core.perceive(self.spec_core, self._state, np))
         return build_views(
@@ -520,6 +567,9 @@ class FormationEnv(ParallelEnv):
             f"FormationEnv({self.scenario.name!r}, action_mode={self.action_mode!r}, "
             f"agents={len(self.possible_agents)})"
         )
+
+
+_FLOAT32_MAX = float(np.finfo(np.float32).max)
 
 
 def _read_only(perception: core.Perception) -> core.Perception:

@@ -55,7 +55,7 @@ class TrackingEnv(gymnasium.Env):
       ``max_steps``. ``info`` is the agent's FormationEnv info dict (with
       ``"episode_metrics"`` at the end; ``"episode"`` is left to Gymnasium's
       ``RecordEpisodeStatistics`` and SB3's ``Monitor``, which reserve it). Stepping a
-      finished episode raises ``ValueError``; call reset.
+      finished episode raises ``RuntimeError``; call reset.
     - ``reset(seed=s)`` seeds the inner env (same seed, same episode); ``options`` is
       accepted and ignored.
 
@@ -195,7 +195,7 @@ class CentralizedEnv(gymnasium.Env):
         if flat.shape != expected:
             raise ValueError(f"CentralizedEnv: action has shape {flat.shape}, expected {expected}")
         blocks = flat.reshape(len(self.agents), self.act_dim)
-        actions = {a: blocks[i] for i, a in enumerate(self.agents)}  # finished: ValueError
+        actions = {a: blocks[i] for i, a in enumerate(self.agents)}  # finished: RuntimeError
         observations, rewards, terminations, truncations, infos = self.env.step(actions)
         reward = float(sum(rewards.values()))
         terms: dict[str, float] = {}

@@ -275,6 +275,13 @@ class BatchedFormationEnv:
             raise ValueError(f"actions: shape {actions.shape}, expected {expected}")
         if not bool(jnp.all(jnp.isfinite(actions))):
             raise ValueError("actions: contain NaN or inf")
+        if self.action_mode == "trigger" and not bool(jnp.all((actions == 0) | (actions == 1))):
+            bad = np.argwhere(~np.isin(np.asarray(actions), (0.0, 1.0)))[0]
+            raise ValueError(
+                f"actions: trigger actions must be 0 or 1, got "
+                f"{float(np.asarray(actions)[tuple(bad)])} at (env, agent) = "
+                f"({bad[0]}, {bad[1]})"
+            )
         self._key, k_step, k_reset = jax.random.split(self._key, 3)
         keys = jax.random.split(k_step, self.n_envs)
         if self.params is None:

@@ -131,6 +131,13 @@ def link_tables(spec: CoreSpec) -> tuple[ChannelLinks, ...]:
     return tuple(tables)
 
 
+def _frozen(array) -> np.ndarray:
+    """A read-only view of ``array`` (the array itself stays writable for its owner)."""
+    view = np.asarray(array).view()
+    view.flags.writeable = False
+    return view
+
+
 def build_views(
     spec: CoreSpec,
     state: core.CoreState,
@@ -156,8 +163,9 @@ def build_views(
     else:  # time-invariant offsets: δ_i(t + dt) is δ_i(t) for the same heading, bit for bit
         ahead = offsets
     offset_rates = (ahead - offsets) / spec.dt
-    desired = np.where(spec.vertical_weight > 0, est.position + offsets, pos)
-    desired_velocity = est.velocity + offset_rates
+    desired = _frozen(np.where(spec.vertical_weight > 0, est.position + offsets, pos))
+    desired_velocity = _frozen(est.velocity + offset_rates)
+    observations = _frozen(observations)
     rel, dist, valid = (
         perception.obstacle_vectors,
         perception.obstacle_distances,
@@ -173,9 +181,11 @@ def build_views(
         sent = ch_state.held_send_step[table.receivers, table.padded]
         got = sent >= 0
         payload = np.asarray(ch_state.held_payload[table.receivers, table.padded])
-        held.append((payload, np.where(got, state.step - sent, 0), got))
+        held.append((_frozen(payload), _frozen(np.where(got, state.step - sent, 0)),
+                     _frozen(got)))
     views = {}
     for group, x, applied in zip(spec.groups, state.groups, state.applied):
+        x, applied, limit = _frozen(x), _frozen(applied), _frozen(group.input_limit)
         for local, name in enumerate(group.agent_names):
             if wanted is not None and name not in wanted:
                 continue
@@ -199,7 +209,7 @@ def build_views(
                 dt=spec.dt,
                 state=np.asarray(x[local]),
                 applied=np.asarray(applied[local]),
-                input_limit=group.input_limit,
+                input_limit=limit,
                 position=pos[i],
                 heading=heading[i],
                 leader_position=est.position[i],

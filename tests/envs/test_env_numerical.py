@@ -59,7 +59,7 @@ def test_diverging_scenario_terminates_with_numerical_failure():
     # the env keeps its last finite state (float64; it may exceed the float32 range)
     assert all(np.all(np.isfinite(x)) for x in env.core_state.groups)
     assert env.episode_metrics()["numerical_failure"] == infos["auv_1"]["failure"]
-    with pytest.raises(ValueError, match="done"):
+    with pytest.raises(RuntimeError, match=r"ended \(numerical failure: .*\); call reset\(\)"):
         env.step({a: np.zeros(6, np.float32) for a in env.possible_agents})
     # reset recovers
     observations, _ = env.reset(seed=1)

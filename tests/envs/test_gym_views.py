@@ -118,7 +118,7 @@ def test_tracking_terminates_on_collision():
     assert terminated and not truncated
     assert info["collided"] is True and info["reward_terms"]["collision"] < 0
     assert "episode_metrics" in info
-    with pytest.raises(ValueError, match="auv_1"):
+    with pytest.raises(RuntimeError, match=r"episode has ended.*call reset\(\)"):
         view.step(np.zeros(5, np.float32))
     view.reset(seed=0)  # reset recovers
 
@@ -160,7 +160,7 @@ def test_centralized_matches_the_parallel_env(helpers):
         assert info["reward_terms"]["formation"] == pytest.approx(
             sum(i["reward_terms"]["formation"] for i in pinfo.values()))
     assert steps == 40 and tr and "episode_metrics" in info
-    with pytest.raises(ValueError, match="auv_1.*done"):
+    with pytest.raises(RuntimeError, match=r"episode has ended.*call reset\(\)"):
         view.step(np.zeros(view.action_space.shape, np.float32))
 
 

@@ -150,3 +150,16 @@ def test_batched_env_auto_resets_and_copies_differ():
         env.step(np.zeros((4, 3, 2)))
     with pytest.raises(ValueError, match="NaN"):
         env.step(np.full((4, 3, env.action_dim), np.nan))
+
+
+def test_batched_trigger_actions_must_be_0_or_1():
+    from auv_marl.baselines.formation_pd import kinematic_formation_controls
+
+    env = BatchedFormationEnv("training_small", n_envs=2, seed=0, action_mode="trigger",
+                              base_controls=kinematic_formation_controls)
+    env.reset()
+    actions = np.ones((2, 3, 1), np.float32)
+    actions[1, 2, 0] = 7.0
+    with pytest.raises(ValueError, match=r"must be 0 or 1, got 7.0 at \(env, agent\) = \(1, 2\)"):
+        env.step(actions)
+    env.step(np.ones((2, 3, 1), np.float32))
