@@ -1,21 +1,36 @@
-"""Reproduction of DRPSC's Tables 4–5 (SPEC §4; Liu et al. 2025, §5.2).
+"""Reproduction of DRPSC's Tables 4–5 over perturbed starts.
+
+Liu, Li, Tian, Mai, "Distributed Robust Predefined-Time Sliding Mode Control for AUV-USV
+Heterogeneous Multi-Agent Systems Based on Memory Event-Triggered Mechanism Under Input
+Saturation", J. Mar. Sci. Eng. 2025, 13(8), 1428, §5.2 (Tables 4–5).
 
 Runs DRPSC (METM), FTSMC and SMC (relative trigger) on ``drpsc_auv_usv`` with the paper's
-disturbances and with every disturbance ×5, and measures per agent and axis the convergence
-time, SD of the control inputs, RMSE of the tracking errors (Table 4) and per control channel
+disturbances and with every disturbance ×5, from each of the perturbed starts
+(``evaluation.spread.PerturbedStarts``: episode seeds with the followers' initial positions
+jittered), and measures per start, agent and axis the convergence time, SD of the control
+inputs, RMSE of the tracking errors and its growth ×1 → ×5 (Table 4), per control channel
 the transmissions, their share of the samples and the minimum inter-event time (Table 5),
-plus the PTSO estimation error at T_ob.
+and the PTSO estimation error at T_ob.
 
-Each controller's two disturbance levels run in one compiled closed loop
-(``baselines.drpsc.fast_loop``: the policy's pure controller step and the env's pure
-transition in a jitted ``lax.scan``; checked against FormationEnv + policy by the tests);
-the three controllers go to a process pool.
+Each controller's starts × levels run side by side in one compiled closed loop
+(``baselines.drpsc.fast_loop.simulate_batch``: the policy's pure controller step and the
+env's pure transition in a jitted, vmapped ``lax.scan``; checked against FormationEnv +
+policy by the tests); the three controllers go to a process pool.
 
 Errors (evaluation only, against the *true* leader): USV axes x, y, ψ = pose − (leader +
 β); AUV ρ = ‖p − p_d‖ and the controller's LOS angles θ_L, φ_L. Convergence time = the
-first time after which |e| stays ≤ ``BAND`` (0.05 m or rad) for the rest of the run.
-Transmissions are counted on the normal-disturbance run; the SD of the control inputs is
-that of the applied (saturated, ±300) actuator inputs of that run.
+first time after which |e| stays ≤ ``BAND`` (0.05 m or rad) for the rest of the run;
+``None`` (never settled) when |e| > ``BAND`` at the last sample. Transmissions are counted
+on the normal-disturbance run; the SD of the control inputs is that of the applied
+(saturated, ±300) actuator inputs of that run.
+
+Result layout: every headline figure ``F`` keeps its per-controller table
+``result[F][controller][agent][axis or channel]`` (the median over the starts, ``None``
+where more than half of the starts gave ``None``), ``result["spread"][F]`` holds the same
+tree of ``spread(...)`` entries (median, min, max, per-start values), and
+``result["claims"][name]`` is ``{"statement", "holds", "n", "fraction"}`` for each claim of
+``CLAIMS``, evaluated per start (paired across controllers: each start runs every
+controller from the same initial state and model draw).
 
 ``trigger_ablation`` and ``disturbance_variation_events`` (and ``python -m
 auv_marl.evaluation.reproduce_drpsc``) give the transmission analysis of
@@ -32,21 +47,57 @@ from typing import Any
 
 import numpy as np
 
+from auv_marl.evaluation.spread import PerturbedStarts, format_spread, rate, spread
+
 CONTROLLERS = ("drpsc", "ftsmc", "smc")
+COMPARATORS = ("ftsmc", "smc")
 LEVELS = (1.0, 5.0)
 BAND = 0.05
 QUICK_STEPS = 700
+QUICK_STARTS = 2
+FULL_STEPS = 35_000
+T_OB_S = 5.0  # PTSO predefined time T_ob (§5.1)
+STEADY_FROM_S = 20.0
+"""Start of the "steady" window [s] (after every transient of the run): ablation rates and
+the max |τ_E| of the transmission lower bound."""
+VMAP_FROM = 200_000
+"""Run-steps (runs × steps) per controller from which ``reproduce`` vectorizes the batch:
+``vmap`` halves the cost per run-step but compiles ≈ 4 s longer (docs/baselines/drpsc.md)."""
 SCENARIO = "drpsc_auv_usv"
 _POLICY = {"drpsc": ("drpsc", "memory"), "drpsc_memoryless": ("drpsc", "relative"),
            "ftsmc": ("ftsmc", "relative"), "smc": ("smc", "relative")}
 
+CLAIMS = {
+    "auv_rho_faster": "DRPSC's AUV rho settles within 20 s (paper: 15 s) and each "
+                      "comparator's at least 5 s later or never",
+    "usv_settle_within_5s": "every USV axis of DRPSC settles within 5 s (paper: 3-5 s)",
+    "usv_faster_every_axis": "DRPSC settles before FTSMC and SMC on every USV axis",
+    "ptso_below_1pct": "PTSO error at T_ob below 1 % of its initial value, every follower",
+    "min_inter_event_positive": "every actuator channel of every controller has >= 2 events "
+                                "and a minimum inter-event time > 0",
+    "usv_rmse_grows_less": "DRPSC's RMSE grows less from x1 to x5 than both comparators' on "
+                           "every USV axis",
+    "auv_rho_rmse_grows_less": "DRPSC's AUV rho RMSE grows less from x1 to x5 than both "
+                               "comparators'",
+    "transmissions_at_most_10pct": "DRPSC transmits on <= 10 % of samples on every channel",
+    "transmissions_at_most_half": "DRPSC transmits at most half of min(FTSMC, SMC) on every "
+                                  "channel",
+}
+"""Headline claims of the paper (§5.2) evaluated per start by :func:`claim_holds`."""
+
+FIGURES = ("convergence_time_s", "control_sd", "rmse_normal", "rmse_large", "rmse_growth",
+           "transmissions", "transmission_pct", "min_inter_event_s",
+           "ptso_error_ratio_at_t_ob", "tau_u_steady_pct")
+"""Per-start figures (``tau_u_steady_pct``: see :func:`measure_start`)."""
+
 
 def make_scenario_env(disturbance_scale: float = 1.0, max_steps: int | None = None,
-                      pitch_yaw: bool = False):
+                      pitch_yaw: bool = False, jitter: float = 0.0):
     """Build the DRPSC env with every group's disturbance scaled by ``disturbance_scale``.
 
     ``pitch_yaw=True``: the AUV disturbance's literal reading f_q = f_r = f_u
-    (``world.ocean.drpsc_auv_disturbance``).
+    (``world.ocean.drpsc_auv_disturbance``). ``jitter``: the scenario's
+    ``initial_position_jitter`` [m].
     """
     import auv_marl
 
@@ -59,49 +110,11 @@ def make_scenario_env(disturbance_scale: float = 1.0, max_steps: int | None = No
         if pitch_yaw and disturbance.get("type") == "drpsc_auv":
             disturbance["pitch_yaw"] = True
         team.append(dataclasses.replace(group, disturbance=disturbance))
-    scenario = dataclasses.replace(scenario, team=tuple(team))
+    scenario = dataclasses.replace(scenario, team=tuple(team),
+                                   initial_position_jitter=float(jitter))
     if max_steps is not None:
         scenario = dataclasses.replace(scenario, max_steps=max_steps)
     return auv_marl.make_env(scenario)
-
-
-def run_controller(controller: str, steps: int, seed: int,
-                   levels: tuple = LEVELS) -> dict[str, Any]:
-    """Both disturbance levels of one controller; traces and trigger statistics per level."""
-    import auv_marl.baselines.drpsc  # noqa: F401  (registers the policies)
-    from auv_marl.baselines.drpsc.fast_loop import simulate
-    from auv_marl.baselines.drpsc.policy import team_controller
-
-    env = make_scenario_env(1.0, steps)
-    spec = env.spec_core
-    law, trigger = _POLICY[controller]
-    team = team_controller(spec, law, trigger)
-    runs = []
-    for level in levels:
-        (_, ctrl), trace = simulate(env, team, steps, scale=level, seed=seed)
-        transmissions, gaps = {}, {}
-        for grp, trig in zip(team.groups, ctrl.trigger):
-            names = grp.spec.model.input_names
-            count, gap = np.asarray(trig.count), grp.trigger.min_inter_event_s(trig)
-            for k, agent in enumerate(grp.spec.agent_names):
-                transmissions[agent] = {c: int(count[k, j]) for j, c in enumerate(names)}
-                gaps[agent] = {c: float(gap[k, j]) for j, c in enumerate(names)}
-        initial = team.observer.initial
-        est0 = initial if initial is not None else np.asarray(ctrl.observer.estimate)
-        lead0 = np.asarray(env.core_state.leader)
-        diff0 = est0 - lead0
-        diff0[:, 3] = _wrap(diff0[:, 3])
-        limits = np.concatenate([np.broadcast_to(np.asarray(g.input_limit, float), (g.count, 3))
-                                 for g in spec.groups])
-        runs.append({"errors": trace.errors,
-                     "applied": np.clip(trace.commands, -limits, limits),
-                     "est_err": trace.estimate_error,
-                     "est_err0": np.linalg.norm(diff0, axis=1),
-                     "stats": {"transmissions": transmissions, "min_inter_event_s": gaps},
-                     "agents": list(spec.agent_names),
-                     "channels": {a: list(v) for a, v in transmissions.items()},
-                     "dt": spec.dt, "steps": steps})
-    return {"levels": list(levels), "runs": runs}
 
 
 def _wrap(a):
@@ -112,72 +125,335 @@ def _axes(agent: str) -> tuple[str, ...]:
     return ("rho", "theta_L", "phi_L") if agent.startswith("auv") else ("x", "y", "psi")
 
 
-def _convergence(e: np.ndarray, dt: float) -> float:
+def _convergence(e: np.ndarray, dt: float) -> float | None:
+    """First time after which |e| ≤ ``BAND`` to the end; None if |e| > BAND at the end."""
     out = np.flatnonzero(np.abs(e) > BAND)
-    return 0.0 if out.size == 0 else float((out[-1] + 1) * dt)
+    if out.size == 0:
+        return 0.0
+    return None if out[-1] == e.shape[0] - 1 else float((out[-1] + 1) * dt)
 
 
-def reproduce(quick: bool = False, plots_dir: str | None = None, seed: int = 0,
-              steps: int | None = None, workers: int | None = None) -> dict:
-    """Run the comparison; returns the JSON-able result dict (keys in the module docstring).
+def measure_start(errors: dict, applied: np.ndarray, est_err: np.ndarray,
+                  est_err0: np.ndarray, counts: np.ndarray, gaps: np.ndarray,
+                  info: dict) -> dict[str, Any]:
+    """The headline figures of one start of one controller.
 
     Args:
-        quick: Shortened runs (``QUICK_STEPS`` samples) for tests.
-        plots_dir: If given, error plots are written there.
-        seed: Episode seed (same for every controller).
-        steps: Samples per run (default 35,000, or ``QUICK_STEPS`` if quick).
-        workers: Process-pool size (default: one process per controller if more than one
-            CPU, else 1).
+        errors: ``{level: (steps, N, 3) Trace.errors}`` for each disturbance level.
+        applied: (steps, N, 3) applied (saturated) inputs of the ×1 run.
+        est_err: (steps, N) PTSO ‖χ̂ − χ_L‖ of the ×1 run after each step.
+        est_err0: (N,) the same at step 0 (before the first update).
+        counts: (N, 3) transmissions per channel of the ×1 run.
+        gaps: (N, 3) minimum inter-event times [s] (inf: fewer than two events).
+        info: ``agents``, ``channels`` (per agent), ``dt``, ``steps``, ``f_u`` ((steps + 1,)
+            AUV surge disturbance at ×1 at t = k dt), ``xi1``, ``xi2`` (the AUV's trigger
+            constants).
+
+    Returns:
+        ``{figure: {agent: {axis or channel: value}}}`` for the figures of ``FIGURES``.
+        ``tau_u_steady_pct`` (AUV only), over the window t ≥ ``STEADY_FROM_S`` (the whole
+        run if it ends less than 5 s later): ``measured``, the share of the window's
+        samples at which the held τ_u changed, and ``needed``, TV(f_u) / (ξ₁ max|τ_E| + ξ₂)
+        over the window as a share of its samples. Between two events
+        |τ̄ − τ_E| < ξ₁|τ_E| + ξ₂, so a held command that cancels f_u needs at least that
+        many events; a ``needed`` above 10 % rules out the ≤ 10 % claim for any controller
+        that rejects the printed disturbance.
 
     """
-    steps = steps or (QUICK_STEPS if quick else 35_000)
-    if workers is None:
-        workers = len(CONTROLLERS) if (os.cpu_count() or 1) > 1 else 1
-    if workers > 1:
-        with ProcessPoolExecutor(min(workers, len(CONTROLLERS))) as pool:
-            out = list(pool.map(run_controller, CONTROLLERS, [steps] * len(CONTROLLERS),
-                                [seed] * len(CONTROLLERS)))
-    else:
-        out = [run_controller(c, steps, seed) for c in CONTROLLERS]
-    by = {(c, level): run for c, o in zip(CONTROLLERS, out)
-          for level, run in zip(o["levels"], o["runs"])}
-    runs = [by[(CONTROLLERS[0], LEVELS[0])]]
-    result: dict[str, Any] = {k: {} for k in (
-        "convergence_time_s", "control_sd", "rmse_normal", "rmse_large", "transmissions",
-        "transmission_pct", "min_inter_event_s", "ptso_error_ratio_at_t_ob")}
-    result["steps"], result["dt"], result["seed"] = steps, runs[0]["dt"], seed
-    t_ob = int(round(5.0 / runs[0]["dt"])) - 1
-    for c in CONTROLLERS:
-        normal, large = by[(c, 1.0)], by[(c, 5.0)]
-        for key in result:
-            if isinstance(result[key], dict):
-                result[key][c] = {}
-        for i, agent in enumerate(normal["agents"]):
-            axes, chans = _axes(agent), normal["channels"][agent]
-            e_n, e_l = normal["errors"][:, i], large["errors"][:, i]
-            result["convergence_time_s"][c][agent] = {
-                a: _convergence(e_n[:, j], normal["dt"]) for j, a in enumerate(axes)}
-            result["rmse_normal"][c][agent] = {
-                a: float(np.sqrt(np.mean(e_n[:, j] ** 2))) for j, a in enumerate(axes)}
-            result["rmse_large"][c][agent] = {
-                a: float(np.sqrt(np.mean(e_l[:, j] ** 2))) for j, a in enumerate(axes)}
-            result["control_sd"][c][agent] = {
-                ch: float(np.std(normal["applied"][:, i, j])) for j, ch in enumerate(chans)}
-            tx = normal["stats"]["transmissions"][agent]
-            result["transmissions"][c][agent] = dict(tx)
-            result["transmission_pct"][c][agent] = {ch: 100.0 * v / steps for ch, v in tx.items()}
-            result["min_inter_event_s"][c][agent] = {
-                ch: (v if np.isfinite(v) else None)
-                for ch, v in normal["stats"]["min_inter_event_s"][agent].items()}
-            if steps > t_ob:
-                ratio = normal["est_err"][t_ob, i] / max(normal["est_err0"][i], 1e-12)
-                result["ptso_error_ratio_at_t_ob"][c][agent] = float(ratio)
-    if plots_dir:
-        _plot(by, plots_dir)
+    dt, steps = info["dt"], info["steps"]
+    t_ob = int(round(T_OB_S / dt)) - 1
+    normal, large = errors[LEVELS[0]], errors[LEVELS[1]]
+    out: dict[str, Any] = {k: {} for k in FIGURES}
+    for i, agent in enumerate(info["agents"]):
+        axes, chans = _axes(agent), info["channels"][agent]
+        e_n, e_l = normal[:, i], large[:, i]
+        rn = {a: float(np.sqrt(np.mean(e_n[:, j] ** 2))) for j, a in enumerate(axes)}
+        rl = {a: float(np.sqrt(np.mean(e_l[:, j] ** 2))) for j, a in enumerate(axes)}
+        out["convergence_time_s"][agent] = {a: _convergence(e_n[:, j], dt)
+                                            for j, a in enumerate(axes)}
+        out["rmse_normal"][agent], out["rmse_large"][agent] = rn, rl
+        out["rmse_growth"][agent] = {a: rl[a] - rn[a] for a in axes}
+        out["control_sd"][agent] = {ch: float(np.std(applied[:, i, j]))
+                                    for j, ch in enumerate(chans)}
+        out["transmissions"][agent] = {ch: int(counts[i, j]) for j, ch in enumerate(chans)}
+        out["transmission_pct"][agent] = {ch: 100.0 * float(counts[i, j]) / steps
+                                          for j, ch in enumerate(chans)}
+        out["min_inter_event_s"][agent] = {
+            ch: (float(gaps[i, j]) if np.isfinite(gaps[i, j]) else None)
+            for j, ch in enumerate(chans)}
+        if steps > t_ob:
+            out["ptso_error_ratio_at_t_ob"][agent] = float(
+                est_err[t_ob, i] / max(est_err0[i], 1e-12))
+        if agent.startswith("auv"):
+            w0 = int(round(STEADY_FROM_S / dt)) if steps * dt >= STEADY_FROM_S + 5.0 else 0
+            window = applied[w0:, i, 0]
+            held = float(np.max(np.abs(window)))
+            tv = float(np.abs(np.diff(info["f_u"][w0 + 1:])).sum())
+            needed = tv / (info["xi1"] * held + info["xi2"])
+            changed = np.count_nonzero(np.diff(window))
+            out["tau_u_steady_pct"][agent] = {
+                "measured": 100.0 * changed / max(window.shape[0] - 1, 1),
+                "needed": 100.0 * needed / max(window.shape[0] - 1, 1)}
+    return out
+
+
+def run_starts(controller: str, steps: int, starts: PerturbedStarts, do_nothing: bool = False,
+               extra: tuple = (), levels: tuple = LEVELS, team: Any = None,
+               vectorize: bool = True) -> dict[str, Any]:
+    """Every start × level of one controller in one batch (one compile); per-start figures.
+
+    Args:
+        controller: Key of the policy table (``CONTROLLERS``, or ``"drpsc_memoryless"``).
+        steps: Samples per run.
+        starts: The perturbed starts (env seeds, ``initial_position_jitter``).
+        do_nothing: Also run the do-nothing policy from the same starts, in the same batch:
+            no input reaches the plant (the controller's output is multiplied by 0),
+            nothing is transmitted to the actuators, and the leader estimate stays at
+            χ̂(0). Its figures are the negative control of the claims.
+        extra: Further ``fast_loop.Start`` runs of the same controller to add to the batch
+            (e.g. a start without jitter for the parity check); returned raw.
+        levels: Disturbance factors; the first is the normal run.
+        team: The ``TeamController`` to run (default: ``team_for(spec, controller)``); pass
+            one to share its compiled loop with other ``fast_loop.simulate`` calls.
+        vectorize: Run the batch side by side (``jax.vmap``) or one run after another
+            through one compiled chunk (``fast_loop.simulate_batch``).
+
+    Returns:
+        ``figures``: per start ``measure_start(...)``; ``do_nothing``: the same for the
+        do-nothing policy (None unless requested); ``final``: per start the tuple of group
+        states (n_g, d) at the end of the normal run, ``ends``: per start the (N, 3) errors
+        after its first and last step (``do_nothing_final``, ``do_nothing_ends`` likewise);
+        ``extra``: (final states, Trace) of the ``extra`` runs, batch axis first;
+        ``info`` (see :func:`measure_start`), ``first_errors``: (steps, N, 3) errors of
+        the first start's normal run.
+
+    """
+    import jax
+
+    import auv_marl.baselines.drpsc  # noqa: F401  (registers the policies)
+    from auv_marl.baselines.drpsc.fast_loop import Start, Trace, initial_leader, simulate_batch
+    from auv_marl.baselines.drpsc.observer import _wrap_heading
+    from auv_marl.baselines.drpsc.params import AUV_GAINS
+    from auv_marl.envs import core
+
+    env = make_scenario_env(1.0, steps, jitter=starts.jitter)
+    spec = env.spec_core
+    team = team_for(spec, controller) if team is None else team
+    seeds = list(starts.seeds)
+    gains = (1.0, 0.0) if do_nothing else (1.0,)
+    batch = [Start(env, s, level, gain) for gain in gains for level in levels for s in seeds]
+    batch += list(extra)
+    (final, ctrl), trace = simulate_batch(team, batch, steps, vectorize=vectorize)
+    limits = np.concatenate([np.broadcast_to(np.asarray(g.input_limit, float), (g.count, 3))
+                             for g in spec.groups])
+    agents = list(spec.agent_names)
+    channels = {a: list(grp.spec.model.input_names)
+                for grp in team.groups for a in grp.spec.agent_names}
+    dt = spec.dt
+    t = np.arange(steps + 1) * dt
+    f_u = np.zeros(steps + 1)
+    for group in spec.groups:
+        if group.model.name == "auv5" and group.disturbance is not None:
+            f_u = np.asarray(group.disturbance.value(t, np))[:, 0]
+    info = {"agents": agents, "channels": channels, "dt": dt, "steps": steps, "f_u": f_u,
+            "xi1": float(np.asarray(AUV_GAINS.xi1).ravel()[0]),
+            "xi2": float(np.asarray(AUV_GAINS.xi2).ravel()[0])}
+    t_ob = int(round(T_OB_S / dt)) - 1
+    per_gain = len(levels) * len(seeds)
+    out: dict[str, Any] = {"info": info, "first_errors": trace.errors[0], "do_nothing": None}
+    for g, gain in enumerate(gains):
+        figures, finals, ends = [], [], []
+        for k, seed in enumerate(seeds):
+            rows = [g * per_gain + j * len(seeds) + k for j in range(len(levels))]
+            env.reset(seed=seed)
+            lead0 = np.asarray(env.core_state.leader)
+            est0 = team.observer.initial
+            if est0 is None:
+                est0 = np.broadcast_to(initial_leader(spec, env.core_state), (len(agents), 8))
+            err0 = np.linalg.norm(_wrap_heading(est0 - lead0, np), axis=1)
+            errors = {level: trace.errors[r] for level, r in zip(levels, rows)}
+            if gain:
+                counts = np.concatenate([np.asarray(tr.count)[rows[0]] for tr in ctrl.trigger])
+                gaps = np.concatenate([grp.trigger.min_inter_event_s(
+                    tr._replace(min_gap=np.asarray(tr.min_gap)[rows[0]]))
+                    for grp, tr in zip(team.groups, ctrl.trigger)])
+                applied = np.clip(trace.commands[rows[0]], -limits, limits)
+                est_err = trace.estimate_error[rows[0]]
+            else:  # do nothing: no inputs, no transmissions, the estimate stays at χ̂(0)
+                counts = np.zeros((len(agents), 3), int)
+                gaps = np.full((len(agents), 3), np.inf)
+                applied = np.zeros_like(trace.commands[rows[0]])
+                est_err = np.zeros((steps, len(agents)))
+                if steps > t_ob:
+                    lead = np.asarray(core.leader_step(spec, lead0, (t_ob + 1) * dt, np))
+                    est_err[t_ob] = np.linalg.norm(_wrap_heading(est0 - lead, np), axis=1)
+            figures.append(measure_start(errors, applied, est_err, err0, counts, gaps, info))
+            finals.append(tuple(np.asarray(x)[rows[0]] for x in final.groups))
+            ends.append((trace.errors[rows[0], 0], trace.errors[rows[0], -1]))
+        prefix = "" if gain else "do_nothing_"
+        out["figures" if gain else "do_nothing"] = figures
+        out[prefix + "final"], out[prefix + "ends"] = finals, ends
+    n = len(gains) * per_gain
+    out["extra"] = (
+        jax.tree_util.tree_map(lambda x: np.asarray(x)[n:], final),
+        Trace(*(np.asarray(f)[n:] for f in trace))) if extra else None
+    return out
+
+
+def team_for(spec: Any, controller: str):
+    """The ``TeamController`` of ``controller`` (a key of the policy table) on ``spec``."""
+    import auv_marl.baselines.drpsc  # noqa: F401
+    from auv_marl.baselines.drpsc.policy import team_controller
+
+    law, trigger = _POLICY[controller]
+    return team_controller(spec, law, trigger)
+
+
+def _settled(v: float | None) -> float:
+    return np.inf if v is None else v
+
+
+def claim_holds(figs: dict[str, dict], name: str) -> bool:
+    """Does claim ``name`` of ``CLAIMS`` hold in one start?
+
+    Args:
+        figs: ``{controller: measure_start(...) of this start}`` for "drpsc" and the
+            comparators (pass a negative control's figures as "drpsc" to check that the
+            claim can fail).
+        name: A key of ``CLAIMS``.
+
+    """
+    d = figs["drpsc"]
+    conv = {c: figs[c]["convergence_time_s"] for c in figs}
+    usv = [(a, x) for a, axes in d["convergence_time_s"].items() if not a.startswith("auv")
+           for x in axes]
+    auv = [a for a in d["convergence_time_s"] if a.startswith("auv")]
+    if name == "auv_rho_faster":
+        return all(_settled(conv["drpsc"][a]["rho"]) < 20.0
+                   and all(_settled(conv[c][a]["rho"]) > conv["drpsc"][a]["rho"] + 5.0
+                           for c in COMPARATORS) for a in auv)
+    if name == "usv_settle_within_5s":
+        return all(_settled(conv["drpsc"][a][x]) <= 5.0 for a, x in usv)
+    if name == "usv_faster_every_axis":
+        return all(_settled(conv["drpsc"][a][x]) < min(_settled(conv[c][a][x])
+                                                       for c in COMPARATORS) for a, x in usv)
+    if name == "ptso_below_1pct":
+        ratios = d["ptso_error_ratio_at_t_ob"]
+        return bool(ratios) and all(r < 0.01 for r in ratios.values())
+    if name == "min_inter_event_positive":
+        return all(n >= 2 and (g is not None and g > 0)
+                   for c in figs for a, chans in figs[c]["transmissions"].items()
+                   for n, g in zip(chans.values(), figs[c]["min_inter_event_s"][a].values()))
+    if name == "usv_rmse_grows_less":
+        return all(d["rmse_growth"][a][x] < min(figs[c]["rmse_growth"][a][x]
+                                                for c in COMPARATORS) for a, x in usv)
+    if name == "auv_rho_rmse_grows_less":
+        return all(d["rmse_growth"][a]["rho"] < min(figs[c]["rmse_growth"][a]["rho"]
+                                                    for c in COMPARATORS) for a in auv)
+    pct = {c: figs[c]["transmission_pct"] for c in figs}
+    cells = [(a, ch) for a, chans in pct["drpsc"].items() for ch in chans]
+    if name == "transmissions_at_most_10pct":
+        return all(pct["drpsc"][a][ch] <= 10.0 for a, ch in cells)
+    if name == "transmissions_at_most_half":
+        return all(pct["drpsc"][a][ch] <= 0.5 * min(pct[c][a][ch] for c in COMPARATORS)
+                   for a, ch in cells)
+    raise ValueError(f"claim: expected one of {tuple(CLAIMS)}, got {name!r}")
+
+
+def usv_axis_faster(figs: dict[str, dict], agent: str, axis: str) -> bool:
+    """DRPSC's ``agent`` ``axis`` settles before both comparators' in this start."""
+    conv = {c: figs[c]["convergence_time_s"][agent][axis] for c in figs}
+    return _settled(conv["drpsc"]) < min(_settled(conv[c]) for c in COMPARATORS)
+
+
+def _median(values: list) -> float | None:
+    """Median with ``None`` (never settled / not measured) ranked last; None if it lands there."""
+    if not values:
+        return None
+    ranked = sorted(np.inf if v is None else float(v) for v in values)
+    m = float(np.median(ranked))
+    return None if not np.isfinite(m) else m
+
+
+def _tree(per_start: list[dict], leaf) -> dict:
+    """Map ``leaf(list of per-start values)`` over the nested dicts of ``per_start``."""
+    first = per_start[0]
+    if isinstance(first, dict):
+        return {k: _tree([p[k] for p in per_start], leaf) for k in first}
+    return leaf(per_start)
+
+
+def summarize(per_controller: dict[str, list[dict]]) -> dict[str, Any]:
+    """Median tables, ``spread`` trees and claim rates from per-start figures.
+
+    Args:
+        per_controller: ``{controller: [measure_start(...) per start]}``, the same starts
+            in the same order for every controller.
+
+    """
+    result: dict[str, Any] = {"spread": {}, "claims": {}, "usv_axis_faster": {}}
+    for fig in FIGURES:
+        result[fig] = {c: _tree([p[fig] for p in runs], _median)
+                       for c, runs in per_controller.items()}
+        result["spread"][fig] = {c: _tree([p[fig] for p in runs], spread)
+                                 for c, runs in per_controller.items()}
+    n = len(next(iter(per_controller.values())))
+    paired = [{c: runs[k] for c, runs in per_controller.items()} for k in range(n)]
+    for name, statement in CLAIMS.items():
+        result["claims"][name] = {"statement": statement,
+                                  **rate([claim_holds(f, name) for f in paired])}
+    for agent, axes in paired[0]["drpsc"]["convergence_time_s"].items():
+        if agent.startswith("auv"):
+            continue
+        result["usv_axis_faster"][agent] = {
+            x: rate([usv_axis_faster(f, agent, x) for f in paired]) for x in axes}
     return result
 
 
-def _plot(by: dict, plots_dir: str) -> None:
+def reproduce(quick: bool = False, plots_dir: str | None = None, seed: int = 0,
+              steps: int | None = None, workers: int | None = None,
+              starts: PerturbedStarts | None = None) -> dict:
+    """Run the comparison over perturbed starts; returns the JSON-able result dict.
+
+    Keys: see the module docstring; plus ``steps``, ``dt``, ``seed`` (first seed) and
+    ``starts`` (``n``, ``jitter``, ``seeds``).
+
+    Args:
+        quick: Shortened runs (``QUICK_STEPS`` samples, ``QUICK_STARTS`` starts) for tests.
+        plots_dir: If given, error plots of the first start are written there.
+        seed: First episode seed of the default start set.
+        steps: Samples per run (default ``FULL_STEPS`` = 350 s, or ``QUICK_STEPS``).
+        workers: Process-pool size (default: one process per controller if more than one
+            CPU, else 1).
+        starts: The perturbed starts (default: ``PerturbedStarts(first_seed=seed)``, with
+            ``quick`` ``QUICK_STARTS`` of them). Every controller runs from the same starts.
+
+    """
+    if starts is None:
+        starts = PerturbedStarts(n=QUICK_STARTS if quick else PerturbedStarts().n,
+                                 first_seed=seed)
+    steps = steps or (QUICK_STEPS if quick else FULL_STEPS)
+    if workers is None:
+        workers = len(CONTROLLERS) if (os.cpu_count() or 1) > 1 else 1
+    vectorize = starts.n * len(LEVELS) * steps >= VMAP_FROM
+    jobs = [dict(controller=c, steps=steps, starts=starts, vectorize=vectorize)
+            for c in CONTROLLERS]
+    if workers > 1:
+        with ProcessPoolExecutor(min(workers, len(CONTROLLERS))) as pool:
+            out = [f.result() for f in [pool.submit(run_starts, **job) for job in jobs]]
+    else:
+        out = [run_starts(**job) for job in jobs]
+    result = summarize({c: o["figures"] for c, o in zip(CONTROLLERS, out)})
+    result["steps"], result["dt"], result["seed"] = steps, out[0]["info"]["dt"], \
+        starts.first_seed
+    result["starts"] = {"n": starts.n, "jitter": starts.jitter, "seeds": list(starts.seeds)}
+    if plots_dir:
+        _plot({c: o["first_errors"] for c, o in zip(CONTROLLERS, out)},
+              out[0]["info"]["dt"], plots_dir)
+    return result
+
+
+def _plot(errors: dict, dt: float, plots_dir: str) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -186,12 +462,12 @@ def _plot(by: dict, plots_dir: str) -> None:
     os.makedirs(plots_dir, exist_ok=True)
     fig, axes = plt.subplots(2, 3, figsize=(12, 6), sharex=True)
     for c in CONTROLLERS:
-        run = by[(c, 1.0)]
-        t = np.arange(run["steps"]) * run["dt"]
+        e = errors[c]
+        t = np.arange(e.shape[0]) * dt
         for j in range(3):
-            axes[0, j].plot(t, run["errors"][:, 1, j], label=c)
-            axes[1, j].plot(t, run["errors"][:, 0, j], label=c)
-    axes[0, 0].set_title("USV 2: x, y, ψ error")
+            axes[0, j].plot(t, e[:, 1, j], label=c)
+            axes[1, j].plot(t, e[:, 0, j], label=c)
+    axes[0, 0].set_title("USV 2: x, y, ψ error (first start)")
     axes[1, 0].set_title("AUV: ρ, θ_L, φ_L")
     axes[0, 0].legend()
     fig.savefig(os.path.join(plots_dir, "drpsc_errors.png"), dpi=100)
@@ -199,36 +475,50 @@ def _plot(by: dict, plots_dir: str) -> None:
 
 
 def format_report(result: dict) -> str:
-    """Tables 4 and 5 analogues as text."""
+    """Tables 4 and 5 analogues as text: median [min–max] over the starts, claim rates."""
+    sp = result["spread"]
+    st = result.get("starts", {})
+    cell = lambda e, f=".3g": format_spread(e, f)  # noqa: E731
     lines = [f"DRPSC reproduction: {result['steps']} samples at dt = {result['dt']} s, "
-             f"seed {result['seed']}", "",
-             "Table 4 analogue (DRPSC / FTSMC / SMC)",
-             f"{'agent':8}{'axis':9}{'conv. time [s]':>24}{'RMSE normal':>28}{'RMSE 5x':>28}"]
-    fmt = lambda vals, p: "/".join(f"{v:.{p}f}" for v in vals)  # noqa: E731
-    agents = list(result["convergence_time_s"]["drpsc"])
-    for agent in agents:
-        for axis in result["convergence_time_s"]["drpsc"][agent]:
-            conv = [result["convergence_time_s"][c][agent][axis] for c in CONTROLLERS]
-            rn = [result["rmse_normal"][c][agent][axis] for c in CONTROLLERS]
-            rl = [result["rmse_large"][c][agent][axis] for c in CONTROLLERS]
-            lines.append(f"{agent:8}{axis:9}{fmt(conv, 2):>24}{fmt(rn, 4):>28}{fmt(rl, 4):>28}")
-    lines += ["", "Control SD [N or N·m] and Table 5 analogue: transmissions (% of samples), "
-              "min inter-event [s]", f"{'agent':8}{'channel':9}{'SD':>24}"
-              f"{'DRPSC':>22}{'FTSMC':>22}{'SMC':>22}"]
-    for agent in agents:
-        for ch in result["transmissions"]["drpsc"][agent]:
-            sd = [result["control_sd"][c][agent][ch] for c in CONTROLLERS]
-            cells = []
-            for c in CONTROLLERS:
-                n = result["transmissions"][c][agent][ch]
-                pct = result["transmission_pct"][c][agent][ch]
-                gap = result["min_inter_event_s"][c][agent][ch]
-                cells.append(f"{n} ({pct:.2f}%) {gap if gap is not None else '-'}")
-            lines.append(f"{agent:8}{ch:9}{fmt(sd, 3):>24}" + "".join(f"{x:>22}" for x in cells))
-    ratios = result["ptso_error_ratio_at_t_ob"].get("drpsc", {})
-    if ratios:
-        lines += ["", "PTSO ‖χ̃(T_ob)‖ / ‖χ̃(0)‖ (DRPSC run): "
-                  + ", ".join(f"{a} {v:.2e}" for a, v in ratios.items())]
+             f"{st.get('n', 1)} perturbed starts (seeds {st.get('seeds')}, jitter "
+             f"{st.get('jitter')} m); median [min–max] over the starts", ""]
+    agents = list(sp["convergence_time_s"]["drpsc"])
+    for fig, title in (("convergence_time_s", "Convergence time [s] (never: did not settle)"),
+                       ("rmse_normal", "RMSE, paper's disturbance [m or rad]"),
+                       ("rmse_growth", "RMSE growth x1 -> x5 [m or rad]")):
+        lines += [f"Table 4 analogue: {title}",
+                  f"{'agent':8}{'axis':9}" + "".join(f"{c.upper():>30}" for c in CONTROLLERS)]
+        for agent in agents:
+            for axis in sp[fig]["drpsc"][agent]:
+                lines.append(f"{agent:8}{axis:9}" + "".join(
+                    f"{cell(sp[fig][c][agent][axis]):>30}" for c in CONTROLLERS))
+        lines.append("")
+    for fig, title, f in (("control_sd", "SD of the applied control [N or N·m]", ".3g"),
+                          ("transmission_pct", "Table 5 analogue: transmissions [% of samples]",
+                           ".3g"),
+                          ("min_inter_event_s", "Minimum inter-event time [s]", ".3g")):
+        lines += [title, f"{'agent':8}{'channel':9}"
+                  + "".join(f"{c.upper():>30}" for c in CONTROLLERS)]
+        for agent in agents:
+            for ch in sp[fig]["drpsc"][agent]:
+                lines.append(f"{agent:8}{ch:9}" + "".join(
+                    f"{cell(sp[fig][c][agent][ch], f):>30}" for c in CONTROLLERS))
+        lines.append("")
+    if sp["ptso_error_ratio_at_t_ob"]["drpsc"]:
+        lines.append("PTSO ‖χ̃(T_ob)‖ / ‖χ̃(0)‖ (DRPSC runs): " + ", ".join(
+            f"{a} {cell(e)}" for a, e in sp["ptso_error_ratio_at_t_ob"]["drpsc"].items()))
+    if "tau_u_steady_pct" in sp:
+        lines.append(f"AUV tau_u after {STEADY_FROM_S:.0f} s [% of samples]: transmitted | "
+                     "needed to follow f_u, TV(f_u)/(xi1 max|tau_E| + xi2): " + ", ".join(
+                         f"{c} {cell(e['measured'])} | {cell(e['needed'])}"
+                         for c in CONTROLLERS
+                         for e in sp["tau_u_steady_pct"][c].values()))
+    lines += ["", "Claims (starts in which each holds):"]
+    for name, c in result["claims"].items():
+        lines.append(f"  {c['holds']:>2}/{c['n']}  {name}: {c['statement']}")
+    lines.append("  DRPSC settles before FTSMC and SMC, per USV axis: " + ", ".join(
+        f"{a} {x} {r['holds']}/{r['n']}" for a, axes in result["usv_axis_faster"].items()
+        for x, r in axes.items()))
     return "\n".join(lines)
 
 
@@ -239,10 +529,6 @@ ABLATION = (("drpsc", "memory", True, True), ("drpsc", "memory", True, False),
             ("smc", "relative", False, True), ("smc", "relative", True, True),
             ("smc", "memory", False, True))
 """(law, trigger, eq. 46 shaping, eq. 46 Θ offsets) combinations of the transmission ablation."""
-
-STEADY_FROM_S = 20.0
-"""Start of the "steady" window of the ablation [s] (after every transient of the run)."""
-
 
 def trigger_ablation(steps: int = 5000, seed: int = 0, scale: float = 1.0,
                      continuous: bool = False, variants: tuple = ABLATION,

@@ -1,4 +1,14 @@
-"""DRPSC (SPEC §4): shortened closed-loop checks of the paper's qualitative claims."""
+"""DRPSC (Liu et al., JMSE 2025, 13, 1428): parity of the fast loop, unit checks of the
+parts, and the paper's closed-loop claims as rates over perturbed starts.
+
+Every closed-loop claim is evaluated on each of ``STARTS`` (10 episode seeds, followers'
+initial positions jittered by 1e-6 m, each seed with its own model-uncertainty draw) and
+asserted to hold in at least ``NEED`` of them; the do-nothing policy (no input reaches the
+plant, nothing is transmitted, the leader estimate stays at χ̂(0)), run from the same starts
+in the same batch, must fail the same assertion. Claims the reproduction does not meet are
+asserted on their measured side, with the reason, so that neither outcome rests on one
+trajectory.
+"""
 
 from __future__ import annotations
 
@@ -11,11 +21,20 @@ from auv_marl.baselines.drpsc.fast_loop import simulate
 from auv_marl.baselines.drpsc.policy import team_controller
 from auv_marl.baselines.drpsc.triggers import MemoryTrigger, RelativeTrigger
 from auv_marl.baselines.policy import list_policies, make_policy
-from auv_marl.envs import core
-from auv_marl.evaluation.reproduce_drpsc import disturbance_variation_events, make_scenario_env
+from auv_marl.evaluation.reproduce_drpsc import (
+    COMPARATORS,
+    claim_holds,
+    disturbance_variation_events,
+    make_scenario_env,
+    run_starts,
+    usv_axis_faster,
+)
+from auv_marl.evaluation.spread import PerturbedStarts
 
-STEPS = 500  # 5 s = T_ob
 PARITY_STEPS = 100  # one compiled chunk of the fast loop (fast_loop.CHUNK)
+RATE_STEPS = 2500  # 25 s: past the AUV's settling (paper: 15 s) and every USV transient
+STARTS = PerturbedStarts(n=10, jitter=1e-6)
+NEED = 9  # a claim must hold in >= NEED of the STARTS
 PAIRS = {"drpsc": ("drpsc", "memory"), "smc": ("smc", "relative"),
          "ftsmc": ("ftsmc", "relative")}
 
@@ -40,13 +59,34 @@ def env_numpy():
 
 
 @pytest.fixture(scope="module")
-def fast_drpsc():
-    """DRPSC in the jitted closed loop: 500 steps at ×1, 100 at ×5 (one compile)."""
-    env = make_scenario_env(1.0, STEPS)
-    team = team_controller(env.spec_core, *PAIRS["drpsc"])
-    runs = {1.0: simulate(env, team, STEPS, scale=1.0),
-            5.0: simulate(env, team, PARITY_STEPS, scale=5.0)}
-    return env, team, runs
+def runs():
+    """Every controller from the STARTS at ×1 and ×5 for RATE_STEPS, DRPSC with the
+    do-nothing policy, and DRPSC's parity runs (seed 0, no jitter, PARITY_STEPS).
+
+    One compile per controller: the starts run one after another through the compiled
+    chunk the parity runs use (``vectorize=False``; cheaper to compile than ``vmap`` for
+    runs this short, docs/baselines/drpsc.md).
+    """
+    plain = make_scenario_env(1.0, PARITY_STEPS)
+    team = team_controller(plain.spec_core, *PAIRS["drpsc"])
+    out = {"parity": {s: simulate(plain, team, PARITY_STEPS, scale=s) for s in (1.0, 5.0)}}
+    out["drpsc"] = run_starts("drpsc", RATE_STEPS, STARTS, do_nothing=True, team=team,
+                              vectorize=False)
+    for name in COMPARATORS:
+        out[name] = run_starts(name, RATE_STEPS, STARTS, vectorize=False)
+    return out
+
+
+def _paired(runs, policy: str = "figures"):
+    """Per start ``{controller: figures}``; ``policy="do_nothing"`` puts the do-nothing
+    policy in DRPSC's place (the negative control)."""
+    return [{"drpsc": runs["drpsc"][policy][k], **{c: runs[c]["figures"][k] for c in COMPARATORS}}
+            for k in range(STARTS.n)]
+
+
+def _holds(runs, claim: str, policy: str = "figures") -> int:
+    """In how many of the STARTS ``claim`` (``reproduce_drpsc.CLAIMS``) holds."""
+    return sum(claim_holds(f, claim) for f in _paired(runs, policy))
 
 
 def test_policies_registered():
@@ -69,8 +109,16 @@ def _check_parity(runs, env_runs):
     assert np.abs(env_runs[5.0][0] - env_runs[1.0][0]).max() > 1e-3  # the level matters
 
 
-def test_fast_loop_matches_formation_env(fast_drpsc, env_numpy):
-    _check_parity(fast_drpsc[2], env_numpy)
+def test_fast_loop_matches_formation_env(runs, env_numpy):
+    _check_parity(runs["parity"], env_numpy)
+
+
+def test_starts_take_the_env_reset_with_its_jitter(runs):
+    # The loop starts from env.reset: seed 0 with 1e-6 m jitter starts 1e-6 m away from seed
+    # 0 without it (the jitter is drawn after the model draw, so the plants are the same).
+    jittered = runs["drpsc"]["first_errors"][0]
+    plain = runs["parity"][1.0][1].errors[0]
+    assert 0 < np.abs(jittered - plain).max() < 1e-5
 
 
 @pytest.mark.slow
@@ -102,56 +150,101 @@ def test_jax_backend_matches_numpy_backend(env_numpy):
     assert policy_jx.stats() == policy_np.stats()
 
 
-def test_usvs_converge_and_zero_policy_does_not(fast_drpsc):
-    # Paper: USVs converge within 3–5 s. Tolerance: 0.1 m over the last second of 5 s.
-    trace = fast_drpsc[2][1.0][1]
-    err = np.linalg.norm(trace.errors[:, 1:, :2], axis=2)
-    assert err[-100:].max() < 0.1
-    env = auv_marl.make_env("drpsc_auv_usv", max_steps=PARITY_STEPS)
-    zero = make_policy("zero")
-    env.reset(seed=0)
-    zero.reset(env, 0)
-    for _ in range(PARITY_STEPS):
-        env.step(zero.act(env.local_views()))
-    state, spec = env.core_state, env.spec_core
-    lead = np.asarray(state.leader)
-    offsets = core.formation_offsets(spec, state.step * spec.dt, np.full(5, lead[3]), np)
-    pos = core.positions(spec, state, np)
-    zero_err = np.linalg.norm((pos - lead[:3] - offsets)[1:, :2], axis=1)
-    assert zero_err.max() > 0.1  # the same assertion fails without the controller
+def test_usvs_settle_within_5s_rate(runs):
+    # Paper: the USVs converge within 3–5 s. Every USV axis of DRPSC settles (|e| <= 0.05
+    # for the rest of the 25 s run) within 5 s; the do-nothing policy never settles.
+    assert _holds(runs, "usv_settle_within_5s") >= NEED
+    assert _holds(runs, "usv_settle_within_5s", "do_nothing") < NEED
 
 
-def test_auv_stays_upright_and_on_the_dive(fast_drpsc):
+def test_auv_rho_settles_first_rate(runs):
+    # Paper: DRPSC's AUV converges in 15 s, the comparators in 40 / 80 s.
+    assert _holds(runs, "auv_rho_faster") >= NEED
+    assert _holds(runs, "auv_rho_faster", "do_nothing") < NEED
+
+
+def _upright_on_the_dive(final, ends) -> bool:
+    pitch = final[0][0, 3]
+    rho0, rho1 = ends[0][0, 0], ends[1][0, 0]
+    return bool(abs(pitch) < np.pi / 2 and abs(pitch - np.arctan2(0.1, 0.16)) < 0.3
+                and rho1 < 0.7 * rho0)
+
+
+def test_auv_stays_upright_and_on_the_dive_rate(runs):
     # From the YAML's earlier start (level, 0.5 m above the leader) the saturated start
-    # pitched the AUV through θ = π/2; it then flew inverted (θ ≈ 2.6 rad at 5 s). From
-    # §5.1's start it must stay upright and settle near the dive's pitch atan(0.1 / 0.16).
-    (final, _), trace = fast_drpsc[2][1.0]
-    auv = np.asarray(final.groups[0])[0]
-    assert abs(auv[3]) < np.pi / 2
-    assert abs(auv[3] - np.arctan2(0.1, 0.16)) < 0.3
-    assert trace.errors[-1, 0, 0] < 0.7 * trace.errors[0, 0, 0]  # ρ is on its way down
+    # pitched the AUV through θ = π/2; it then flew inverted. From §5.1's start it must end
+    # the run upright near the dive's pitch atan(0.1 / 0.16), with ρ well down from its
+    # start. The do-nothing AUV ends level (θ ≈ 0) and falls behind.
+    out = runs["drpsc"]
+    for final, ends, need in (("final", "ends", True),
+                              ("do_nothing_final", "do_nothing_ends", False)):
+        count = sum(_upright_on_the_dive(f, e) for f, e in zip(out[final], out[ends]))
+        assert (count >= NEED) == need, (final, count)
 
 
-def test_ptso_error_below_one_percent_by_t_ob(fast_drpsc):
-    env, team, runs = fast_drpsc
-    trace = runs[1.0][1]
-    env.reset(seed=0)
-    diff = team.observer.initial - np.asarray(env.core_state.leader)
-    diff[:, 3] = (diff[:, 3] + np.pi) % (2 * np.pi) - np.pi
-    initial = np.linalg.norm(diff, axis=1)
-    t_ob = int(round(team.observer.t_ob / env.spec_core.dt)) - 1
-    assert np.all(trace.estimate_error[t_ob] < 0.01 * initial)
-    assert np.all(trace.estimate_error[0] > 0.1 * initial)  # it did start far off
+def test_ptso_error_below_one_percent_by_t_ob_rate(runs):
+    # Theorem 1: the PTSO error is below 1 % of its initial value by T_ob = 5 s. The
+    # do-nothing estimate (stays at χ̂(0)) does not get there.
+    assert _holds(runs, "ptso_below_1pct") >= NEED
+    assert _holds(runs, "ptso_below_1pct", "do_nothing") < NEED
 
 
-def test_min_inter_event_positive_and_counts(fast_drpsc):
-    _, team, runs = fast_drpsc
-    ctrl = runs[1.0][0][1]
-    for grp, trig in zip(team.groups, ctrl.trigger):
-        gaps = grp.trigger.min_inter_event_s(trig)
-        assert np.all(gaps > 0) and np.all(np.isfinite(gaps))
-        count = np.asarray(trig.count)
-        assert np.all((count >= 2) & (count < STEPS))
+def test_min_inter_event_positive_rate(runs):
+    # Zeno-free triggering: every channel of every controller transmits (>= 2 events) with a
+    # positive minimum inter-event time; the do-nothing policy transmits nothing. DRPSC's
+    # METM also skips samples on every channel (FTSMC's AUV channels fire on nearly all).
+    assert _holds(runs, "min_inter_event_positive") >= NEED
+    assert _holds(runs, "min_inter_event_positive", "do_nothing") < NEED
+    skips = [all(n < 0.9 * RATE_STEPS for chans in f["transmissions"].values()
+                 for n in chans.values()) for f in runs["drpsc"]["figures"]]
+    assert sum(skips) >= NEED
+
+
+def test_usv_rmse_grows_less_rate(runs):
+    # Paper (Table 4): DRPSC's RMSE grows less from the paper's disturbance to ×5.
+    assert _holds(runs, "usv_rmse_grows_less") >= NEED
+    assert _holds(runs, "usv_rmse_grows_less", "do_nothing") < NEED
+
+
+REPRODUCED_USV_AXES = [(f"usv_{i}", x) for i in range(2, 6) for x in ("x", "y", "psi")
+                       if (i, x) not in ((4, "y"), (5, "y"))]
+
+
+@pytest.mark.parametrize("agent,axis", REPRODUCED_USV_AXES)
+def test_usv_axis_settles_first_rate(runs, agent, axis):
+    # Paper (Table 4): DRPSC converges faster than FTSMC and SMC on every USV axis.
+    assert sum(usv_axis_faster(f, agent, axis) for f in _paired(runs)) >= NEED
+    assert sum(usv_axis_faster(f, agent, axis) for f in _paired(runs, "do_nothing")) < NEED
+
+
+def test_usv5_y_settles_first_not_reproduced(runs):
+    """Not reproduced: FTSMC's usv_5 y settles before DRPSC's from (nearly) every start.
+
+    DRPSC tracks the PTSO's leader estimate within about a second, so until the estimate
+    has converged (T_ob = 5 s) DRPSC's true y error is the estimate's error; FTSMC's slower
+    approach from the other side partly cancels it and enters the band earlier. usv_4 y is
+    split by the start and only reported (docs/baselines/drpsc.md: rates and the trace).
+    """
+    faster = sum(usv_axis_faster(f, "usv_5", "y") for f in _paired(runs))
+    assert faster <= STARTS.n - NEED
+    assert _holds(runs, "usv_faster_every_axis") <= STARTS.n - NEED
+
+
+def test_transmission_claims_not_reproduced(runs):
+    """Not reproduced: DRPSC's AUV τ_u transmits on more than 10 % of samples.
+
+    Reason (bound of ``measure_start``): between events |τ̄ − τ_E| < ξ₁|τ_E| + ξ₂, so a
+    held command that cancels f_u = 2 sin(0.8t) cos(0.2t) needs at least
+    TV(f_u) / (ξ₁ max|τ_E| + ξ₂) events, above 10 % of the samples after 20 s from every
+    start with §5.1's ξ₁ = 0.005, ξ₂ = 0.0002; DRPSC transmits about that much. The
+    "half of the comparators'" claim fails on the same channel (SMC needs the same events)
+    and on the USVs' τ_x, τ_y, which our comparators (sharing DRPSC's gains) use less.
+    """
+    steady = [f["tau_u_steady_pct"]["auv_1"] for f in runs["drpsc"]["figures"]]
+    assert sum(s["needed"] > 10.0 for s in steady) >= NEED
+    assert sum(s["measured"] > 10.0 for s in steady) >= NEED
+    assert _holds(runs, "transmissions_at_most_10pct") <= STARTS.n - NEED
+    assert _holds(runs, "transmissions_at_most_half") <= STARTS.n - NEED
 
 
 def test_memory_trigger_without_memory_is_relative():
@@ -224,58 +317,3 @@ def test_rejects_unsupported_scenario():
         pytest.skip("training_small uses supported vehicles")
     with pytest.raises(ValueError, match="not supported"):
         policy.reset(env, 0)
-
-
-@pytest.fixture(scope="module")
-def table():
-    from auv_marl.evaluation.reproduce_drpsc import reproduce
-
-    return reproduce(steps=2500, workers=1)  # 25 s, all three controllers, both levels
-
-
-def _usv_axes(result):
-    return [(a, x) for a, axes in result["convergence_time_s"]["drpsc"].items()
-            if not a.startswith("auv") for x in axes]
-
-
-@pytest.mark.slow
-def test_table_auv_rho_convergence_ptso_inter_event(table):
-    conv = table["convergence_time_s"]
-    assert conv["drpsc"]["auv_1"]["rho"] < 20.0  # paper: 15 s (comparators 40 / 80 s)
-    for other in ("ftsmc", "smc"):
-        assert conv[other]["auv_1"]["rho"] > conv["drpsc"]["auv_1"]["rho"] + 5.0, other
-    assert all(r < 0.01 for r in table["ptso_error_ratio_at_t_ob"]["drpsc"].values())
-    for ctrl in ("drpsc", "ftsmc", "smc"):
-        for chans in table["min_inter_event_s"][ctrl].values():
-            assert all(g is not None and g > 0 for g in chans.values())
-
-
-@pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="not reproduced on one axis: from §5.1's initial "
-                   "states FTSMC's usv_5 y settles at 2.79 s, DRPSC's at 3.24 s "
-                   "(docs/baselines/drpsc.md)")
-def test_table_usv_convergence_faster(table):
-    conv = table["convergence_time_s"]
-    for agent, axis in _usv_axes(table):
-        for other in ("ftsmc", "smc"):
-            assert conv["drpsc"][agent][axis] < conv[other][agent][axis], (agent, axis, other)
-
-
-@pytest.mark.slow
-def test_table_usv_rmse_grows_less(table):
-    for agent, axis in _usv_axes(table):
-        growth = {c: table["rmse_large"][c][agent][axis] - table["rmse_normal"][c][agent][axis]
-                  for c in ("drpsc", "ftsmc", "smc")}
-        assert growth["drpsc"] < min(growth["ftsmc"], growth["smc"]), (agent, axis, growth)
-
-
-@pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="not reproduced: following f_u alone needs >= 17 % on "
-                   "AUV tau_u with the paper's xi_1, xi_2, and the comparators' USV tau_x/tau_y "
-                   "are far less active than the paper's (docs/baselines/drpsc.md)")
-def test_table_transmissions_paper_claim(table):
-    pct = table["transmission_pct"]
-    for agent, chans in pct["drpsc"].items():
-        for ch, value in chans.items():
-            assert value <= 10.0
-            assert value <= 0.5 * min(pct["ftsmc"][agent][ch], pct["smc"][agent][ch])

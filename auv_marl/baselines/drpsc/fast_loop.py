@@ -10,7 +10,12 @@ action cast and ``[−1, 1] · input_limit`` scaling as the env, and ``envs.core
 (``tests/baselines/test_drpsc.py``) checks the two paths give the same trajectory.
 
 Disturbance levels are a traced factor on each group's disturbance (the scenario's
-disturbance is linear in its ``scale``), so several levels run in one compile (``vmap``).
+disturbance is linear in its ``scale``), so several levels run in one compile; a traced
+factor on the plant's inputs gives the do-nothing negative control (0) from the same
+compile. Initial states always come from the env's ``reset(seed)``, so the scenario's
+``initial_position_jitter`` reaches the loop. :func:`simulate_batch` runs a list of
+:class:`Start` runs (env seed, level, input factor) side by side (``vmap``) or one after
+another through :func:`simulate`'s compiled chunk.
 
 Randomness: the network noise (loss and delay draws) comes from ``jax.random`` here and
 from numpy generators in the env/policy; on channels without random loss or delay (such as
@@ -92,12 +97,12 @@ def _errors(spec: Any, state: core.CoreState, controller_errors: tuple, xp: Any)
     return xp.concatenate(rows, axis=0)
 
 
-def make_runner(controller: TeamController, steps: int, batched: bool = False):
-    """Jitted ``run(env_state, params, ctrl_state, scale, key) -> (final states, Trace)``.
+def _closed_loop(controller: TeamController, steps: int):
+    """Pure ``one(env_state, params, ctrl_state, scale, gain, key) -> (final states, Trace)``.
 
-    ``scale`` is the disturbance factor (traced: one compile serves every level); with
-    ``batched`` it is an (L,) array of factors run side by side (vmapped). ``env_state``,
-    ``params``, ``ctrl_state`` are the unbatched initial values shared by all levels.
+    ``scale`` multiplies every group's disturbance; ``gain`` multiplies the actuator inputs
+    the plant receives (1: the controller; 0: a do-nothing negative control whose
+    controller still runs, observer and triggers included).
     """
     import jax
     import jax.numpy as jnp
@@ -107,7 +112,7 @@ def make_runner(controller: TeamController, steps: int, batched: bool = False):
     n = spec.n_followers
     n_channels = len(spec.channels)
 
-    def one(env_state, params, ctrl_state, scale, key):
+    def one(env_state, params, ctrl_state, scale, gain, key):
         groups = tuple(
             g if g.disturbance is None
             else dataclasses.replace(g, disturbance=_ScaledDisturbance(g.disturbance, scale))
@@ -123,8 +128,9 @@ def make_runner(controller: TeamController, steps: int, batched: bool = False):
             cst = controller.step(cst, k, positions, leader, valid, state.groups,
                                   sample_channel_noise_jax(keys[0], n + 1), jnp)
             fractions = controller.actions(cst, jnp)
-            controls = tuple(f.astype(jnp.float32).astype(jnp.float64) * jnp.asarray(g.input_limit)
-                             for f, g in zip(fractions, spec.groups))
+            controls = tuple(
+                gain * (f.astype(jnp.float32).astype(jnp.float64) * jnp.asarray(g.input_limit))
+                for f, g in zip(fractions, spec.groups))
             noise = core.CoreNoise(
                 channels=tuple(sample_channel_noise_jax(keys[1 + c], n + 1)
                                for c in range(n_channels)),
@@ -140,9 +146,37 @@ def make_runner(controller: TeamController, steps: int, batched: bool = False):
 
         return jax.lax.scan(body, (env_state, ctrl_state), None, length=steps)
 
+    return one
+
+
+def make_runner(controller: TeamController, steps: int, batched: bool = False):
+    """Jitted ``run(env_state, params, ctrl_state, scale, key) -> (final states, Trace)``.
+
+    ``scale`` is the disturbance factor (traced: one compile serves every level); with
+    ``batched`` it is an (L,) array of factors run side by side (vmapped). ``env_state``,
+    ``params``, ``ctrl_state`` are the unbatched initial values shared by all levels.
+    """
+    import jax
+
+    one = _closed_loop(controller, steps)
+
+    def run(env_state, params, ctrl_state, scale, key):
+        return one(env_state, params, ctrl_state, scale, 1.0, key)
+
     if batched:
-        return jax.jit(jax.vmap(one, in_axes=(None, None, None, 0, None)))
-    return jax.jit(one)
+        return jax.jit(jax.vmap(run, in_axes=(None, None, None, 0, None)))
+    return jax.jit(run)
+
+
+def make_batch_runner(controller: TeamController, steps: int):
+    """Jitted, vmapped ``run(env_states, params, ctrl_states, scales, gains, keys)``.
+
+    Every argument has a leading batch axis (one entry per :class:`Start`); returns the
+    batched final states and a :class:`Trace` with axes (batch, step, …).
+    """
+    import jax
+
+    return jax.jit(jax.vmap(_closed_loop(controller, steps)))
 
 
 def _register() -> None:
@@ -171,20 +205,29 @@ def initial_leader(spec: Any, state: core.CoreState) -> np.ndarray:
 CHUNK = 100
 """Steps per compiled scan; longer runs call it repeatedly (one compile serves any length)."""
 
-_RUNNERS: dict[tuple[int, int], Any] = {}
+_RUNNERS: dict[tuple, Any] = {}
 
 
-def _runner(controller: TeamController, steps: int):
-    key = (id(controller), steps)
+def _runner(controller: TeamController, steps: int, batched: bool = False):
+    """Cached jitted ``run(env_state, params, ctrl_state, scale, gain, key)``.
+
+    Vmapped over a leading batch axis if ``batched``; building one for another controller
+    drops the previous controller's.
+    """
+    import jax
+
+    key = (id(controller), steps, batched)
     if key not in _RUNNERS:
         for old in [k for k in _RUNNERS if k[0] != id(controller)]:
             del _RUNNERS[old]
-        _RUNNERS[key] = (controller, make_runner(controller, steps))
+        run = (make_batch_runner(controller, steps) if batched
+               else jax.jit(_closed_loop(controller, steps)))
+        _RUNNERS[key] = (controller, run)
     return _RUNNERS[key][1]
 
 
 def simulate(env: Any, controller: TeamController, steps: int, scale: float = 1.0,
-             seed: int = 0) -> tuple[Any, Trace]:
+             seed: int = 0, gain: float = 1.0) -> tuple[Any, Trace]:
     """Reset ``env`` with ``seed`` and run ``steps`` closed-loop steps.
 
     The loop runs in compiled chunks of ``CHUNK`` steps (plus one shorter chunk if ``steps``
@@ -198,6 +241,7 @@ def simulate(env: Any, controller: TeamController, steps: int, scale: float = 1.
         steps: Steps to run.
         scale: Disturbance factor.
         seed: Env seed (and the JAX key for network noise).
+        gain: Factor on the inputs the plant receives (0: do-nothing negative control).
 
     Returns:
         (final (env state, controller state), numpy :class:`Trace` with a leading step axis).
@@ -213,14 +257,102 @@ def simulate(env: Any, controller: TeamController, steps: int, scale: float = 1.
                                                                             state))))
         params, factor, key = to_device(params), jax.numpy.asarray(float(scale)), \
             jax.random.PRNGKey(seed)
+        gain = jax.numpy.asarray(float(gain))
         parts = []
         done = 0
         while done < steps:
             n = min(CHUNK, steps - done)
-            carry, trace = _runner(controller, n)(carry[0], params, carry[1], factor, key)
+            carry, trace = _runner(controller, n)(carry[0], params, carry[1], factor, gain,
+                                                  key)
             parts.append(trace)
             done += n
         final = jax.device_get(carry)
         trace = Trace(*(np.concatenate([np.asarray(getattr(p, f)) for p in parts])
                         for f in Trace._fields))
     return final, trace
+
+
+class Start(NamedTuple):
+    """One run of a batch (:func:`simulate_batch`).
+
+    Attributes:
+        env: FormationEnv of the scenario at disturbance scale 1 whose ``reset(seed=seed)``
+            gives the initial state and the model-uncertainty draw (so the scenario's
+            ``initial_position_jitter`` applies). Starts may use different envs of the same
+            scenario (e.g. with and without jitter).
+        seed: Env seed (and the JAX key for network noise).
+        scale: Disturbance factor.
+        gain: Factor on the inputs the plant receives (0: do-nothing negative control).
+
+    """
+
+    env: Any
+    seed: int
+    scale: float = 1.0
+    gain: float = 1.0
+
+
+def simulate_batch(controller: TeamController, starts: Any, steps: int,
+                   vectorize: bool = True) -> tuple[Any, Trace]:
+    """Run every :class:`Start` of ``starts`` for ``steps`` steps.
+
+    Each start is what :func:`simulate` runs for its env, seed and scale (same initial
+    states from ``env.reset``, same controller initial state), with the plant inputs
+    multiplied by ``gain``. With ``vectorize`` the starts run side by side (``jax.vmap``,
+    compiled in chunks of ``CHUNK`` steps per controller and batch size); without, one
+    after another through :func:`simulate`'s compiled chunk, which is cheaper to compile
+    and shared with :func:`simulate` (docs/baselines/drpsc.md compares the two).
+
+    Returns:
+        (final (env states, controller states) with a leading batch axis, numpy
+        :class:`Trace` with axes (start, step, …)).
+
+    """
+    import jax
+    import jax.numpy as jnp
+
+    starts = list(starts)
+    if not starts:
+        raise ValueError("simulate_batch: no starts")
+    if not vectorize:
+        runs = [simulate(s.env, controller, steps, s.scale, s.seed, s.gain) for s in starts]
+        stack = lambda *xs: np.stack([np.asarray(x) for x in xs])  # noqa: E731
+        final = _tree_map(stack, *[r[0] for r in runs])
+        return final, Trace(*(np.stack([getattr(r[1], f) for r in runs])
+                              for f in Trace._fields))
+    states, params, ctrls = [], [], []
+    with jax.enable_x64(True):
+        for s in starts:
+            if s.env.spec_core.n_followers != controller.spec.n_followers:
+                raise ValueError("simulate_batch: a start's env is not the controller's "
+                                 "scenario")
+            s.env.reset(seed=s.seed)
+            state = s.env.core_state
+            states.append(to_device(state))
+            params.append(to_device(s.env.episode_params))
+            ctrls.append(to_device(controller.init(initial_leader(controller.spec, state))))
+        stack = lambda xs: jax.tree_util.tree_map(lambda *a: jnp.stack(a), *xs)  # noqa: E731
+        carry = (stack(states), stack(ctrls))
+        params = stack(params)
+        scales = jnp.asarray([float(s.scale) for s in starts])
+        gains = jnp.asarray([float(s.gain) for s in starts])
+        keys = jnp.stack([jax.random.PRNGKey(s.seed) for s in starts])
+        parts, done = [], 0
+        while done < steps:
+            n = min(CHUNK, steps - done)
+            carry, trace = _runner(controller, n, batched=True)(carry[0], params, carry[1],
+                                                                scales, gains, keys)
+            parts.append(jax.device_get(trace))
+            done += n
+        final = jax.device_get(carry)
+    trace = Trace(*(np.concatenate([np.asarray(getattr(p, f)) for p in parts], axis=1)
+                    for f in Trace._fields))
+    return final, trace
+
+
+def _tree_map(fn: Any, *trees: Any) -> Any:
+    """``jax.tree_util.tree_map`` with the package's pytrees registered."""
+    import jax
+
+    _register()
+    return jax.tree_util.tree_map(fn, *trees)
