@@ -17,6 +17,20 @@ by their age and extended at their end by holding the last point's velocity.  Th
 transmits no plan: its assumed trajectory is the constant-velocity prediction of the
 follower's leader estimate (LocalView).
 
+Safety between samples (our addition; the paper's rows (41) hold at the prediction's samples
+only).  The OCP's obstacle rows use R_o' = R_o + m_s + ε₁ instead of R_o, with m_s
+(``obstacle_constraints.inter_sample_margin``) the margin at two consecutive samples that keeps
+R_o on the whole path between them and ε₁ (``obstacle_constraints.one_step_deviation``) the
+disturbance's effect over one sample.  Between events a follower flies its stored plan open
+loop, and the deviation trigger tolerates ‖η − η*‖ < ρ(σ) (plus what σ lets accumulate), more
+than m_s; so at every sample with an obstacle within h and no event, the policy predicts its
+next position p̂_{k+1} with the nominal model under the input about to be applied and, if
+sd(p̂_{k+1}) − ε₁ < R_o + m_s (exact signed distances of the known map), fires a *clearance
+event* at once (not subject to σ; counted in ``stats()["clearance_events"]``).  The new plan's
+first stage is p̂_{k+1} itself and satisfies sd ≥ R_o', so by induction every sample keeps
+clearance ≥ R_o + m_s and every point between samples ≥ R_o, as long as the solves succeed.
+``inter_sample=False`` restores the paper's rows at R_o without clearance events.
+
 Trigger (``triggers.DeviationTrigger``, eq. 27–29): an event when ‖η(t) − η*(t|t_k)‖ ≥ ρ(σ),
 never sooner than σ and at the latest T after the last event.  Our addition (the issue's
 "Speed" note): the trigger also fires, subject to the same σ, when a neighbour's newly received
@@ -75,11 +89,14 @@ from auv_marl.baselines.obstacle_constraints import (
     ObstacleParams,
     RangeMonitor,
     bounding_boxes,
+    inter_sample_margin,
     obstacle_conflicts,
+    one_step_deviation,
     slots_for,
 )
 from auv_marl.baselines.policy import action_size, register_policy
 from auv_marl.baselines.triggers import DeviationTrigger, PeriodicTrigger
+from auv_marl.dynamics.integrators import integrate_model
 
 _OCP_CACHE: dict[tuple, FollowerOCP] = {}
 _ROLLOUT_CACHE: dict[tuple, TerminalRollout] = {}
@@ -129,6 +146,9 @@ class EMPCPolicy:
             ``gcc`` on ``PATH``) when the OCP is built: ~25 % cheaper solves for a build of
             7–25 s (docs/baselines/empc.md, "Solver"; default off).
         weights: OCP weights (``OCPWeights`` fields as a dict).
+        inter_sample: keep R_o between the samples (module docstring, "Safety between
+            samples": tightened obstacle rows and clearance events); ``False``: the rows at
+            R_o at the samples only.
 
     """
 
@@ -141,7 +161,8 @@ class EMPCPolicy:
                  terminal_yaw_gain: float = 1.5, trigger_period: int | None = None,
                  max_iter: int = 100, weights: dict | None = None,
                  solver: str = "fatrop", jit: bool = False,
-                 invariant_radius: float | None = None, dual_mode: bool = True) -> None:
+                 invariant_radius: float | None = None, dual_mode: bool = True,
+                 inter_sample: bool = True) -> None:
         if horizon_steps < 2:
             raise ValueError(f"horizon_steps: expected >= 2, got {horizon_steps}")
         self.n = int(horizon_steps)
@@ -154,6 +175,7 @@ class EMPCPolicy:
         self.solver = solver
         self.invariant_radius = invariant_radius
         self.dual_mode = bool(dual_mode)
+        self.inter_sample = bool(inter_sample)
         if jit and shutil.which("gcc") is None:
             raise ValueError(f"{self.name}: jit=True needs a C compiler ('gcc') on PATH")
         self.jit = bool(jit)
@@ -174,11 +196,19 @@ class EMPCPolicy:
         self.slots = slots_for(spec.obstacles)
         self.obstacle_params = ObstacleParams(spec.obstacles, self.slots)
         self.obstacle_boxes = bounding_boxes(spec.obstacles)
+        # Safety between samples (module docstring): R_o + m_s at the samples, ε₁ per step.
+        if self.inter_sample:
+            self.sample_margin = inter_sample_margin(self.limits, self.c0, self.dt, self.safe)
+            self.step_deviation = one_step_deviation(self.limits, self.c0, self.dt)
+        else:
+            self.sample_margin = self.step_deviation = 0.0
+        self.safe_obstacle = self.safe + self.sample_margin + self.step_deviation  # R_o'
         layout = OCPLayout(n=self.n, dt=self.dt, n_neighbors=spec.n_followers, slots=self.slots)
-        key = (layout, tuple(self.limits), self.safe, self.weights, self.max_iter,
+        key = (layout, tuple(self.limits), self.safe_obstacle, self.weights, self.max_iter,
                group.model.name, self.solver, self.jit)
         if key not in _OCP_CACHE:
-            _OCP_CACHE[key] = FollowerOCP(self.model, self.params, layout, self.limits, self.safe,
+            _OCP_CACHE[key] = FollowerOCP(self.model, self.params, layout, self.limits,
+                                          self.safe_obstacle,
                                           self.weights, solver=self.solver,
                                           max_iter=self.max_iter, jit=self.jit)
         self.layout = layout
@@ -189,6 +219,8 @@ class EMPCPolicy:
                                                           self.dt, self.k_t, self.k_psi,
                                                           self.limits)
         self.rollout = _ROLLOUT_CACHE[rollout_key]
+        self._zero_disturbance = np.zeros((1, self.model.disturbance_dim))
+        self._zero_current = np.zeros((1, 3))
         self.channel = PolicyChannel(env, 3 * (self.n + 1), name="empc_plans")
         self.channel.reset(seed)
         self.horizon_s = self.n * self.dt
@@ -210,6 +242,7 @@ class EMPCPolicy:
                 "solver_time": 0.0, "solve_times": [], "solve_cpu_times": [],
                 "iterations": [], "trigger_steps": [], "duals": None, "terminal": False,
                 "terminal_events": 0, "near": None, "compat_conflicts": 0,
+                "clearance_events": 0,
                 "infeasible_starts": 0,
                 "in_range": RangeMonitor(spec.obstacles, self.h),
             }
@@ -267,25 +300,57 @@ class EMPCPolicy:
         else:
             fired = st["rule"].decide(k)
         if fired:
-            st["trigger_steps"].append(k)
-            p_des, psi_d, u_des = reference(view, self.n, self.limits)
-            neighbors = neighbor_trajectories(view, plans, self._spec.channels[0].name,
-                                              self._spec.leader_kind == "vehicle")
-            rollout = None
-            if self.dual_mode and not any(near):
-                rollout = self._terminal_plan(view, eta, p_des, psi_d, neighbors)
-            if rollout is not None:  # Algorithm 1, step 3: p^e(t_k) ∈ Ω_i → −K_i
-                st["plan"], st["plan_u"], st["terminal"] = rollout, None, True
-                st["plan_step"], st["ref"] = k, p_des
-                st["terminal_events"] += 1
-            else:
-                st["terminal"] = False
-                self._solve(agent, view, eta, p_des, psi_d, u_des, neighbors)
+            self._event(agent, view, eta)
             idx = 0
+        u = self._input(st, view, eta, idx)
+        if (self.inter_sample and not fired and any(near)
+                and not self._next_sample_clear(eta, u)):
+            st["rule"]._fire(k)  # a clearance event: at once, not subject to σ
+            st["clearance_events"] += 1
+            fired = True
+            self._event(agent, view, eta)
+            u = self._input(st, view, eta, 0)
+        return u, fired
+
+    def _input(self, st: dict, view: Any, eta: np.ndarray, idx: int) -> np.ndarray:
+        """The input to apply: the stored plan's (eq. 9) or the terminal controller's."""
         if not st["terminal"] and st["plan_u"] is not None and idx < self.n:
-            return st["plan_u"][idx].copy(), fired
+            return st["plan_u"][idx].copy()
         return terminal_control(eta, view.desired_position, view.desired_velocity,
-                                view.leader_heading, self.k_t, self.k_psi, self.limits), fired
+                                view.leader_heading, self.k_t, self.k_psi, self.limits)
+
+    def _next_sample_clear(self, eta: np.ndarray, u: np.ndarray) -> bool:
+        """Whether the next sample keeps R_o + m_s under u whatever the disturbance.
+
+        p̂_{k+1}: the nominal model (C = 0) from η(t_k) under u; the plant is within ε₁ of it
+        (``one_step_deviation``) and the signed distances are exact and 1-Lipschitz.
+        """
+        x = integrate_model(self.model, eta[None], self.dt, 1, "rk4", np.clip(
+            u, -self.limits, self.limits)[None], self._zero_disturbance, self._zero_current,
+            self.params, np)
+        clearance = float(np.min(self._spec.obstacles.signed_distance(x[:, :3])))
+        return clearance - self.step_deviation >= self.safe + self.sample_margin
+
+    def _event(self, agent: str, view: Any, eta: np.ndarray) -> None:
+        """An event at the current step: −K_i inside Ω_i (dual mode) or an OCP solve."""
+        st = self._agents[agent]
+        k = view.step
+        plans = self.channel.held(view.index + 1)
+        near = st["near"]
+        st["trigger_steps"].append(k)
+        p_des, psi_d, u_des = reference(view, self.n, self.limits)
+        neighbors = neighbor_trajectories(view, plans, self._spec.channels[0].name,
+                                          self._spec.leader_kind == "vehicle")
+        rollout = None
+        if self.dual_mode and not any(near):
+            rollout = self._terminal_plan(view, eta, p_des, psi_d, neighbors)
+        if rollout is not None:  # Algorithm 1, step 3: p^e(t_k) ∈ Ω_i → −K_i
+            st["plan"], st["plan_u"], st["terminal"] = rollout, None, True
+            st["plan_step"], st["ref"] = k, p_des
+            st["terminal_events"] += 1
+        else:
+            st["terminal"] = False
+            self._solve(agent, view, eta, p_des, psi_d, u_des, neighbors)
 
     def _terminal_plan(self, view: Any, eta: np.ndarray, p_des: np.ndarray, psi_d: float,
                        neighbors: list) -> np.ndarray | None:
@@ -332,7 +397,7 @@ class EMPCPolicy:
         compat_on = own is not None  # no own plan broadcast yet at the first solve
         if compat_on and (compatibility_conflicts(
                 own_pos, [t for t, _, _ in nb.trajectories], nb.nb_margin, compat)
-                or obstacle_conflicts(self._spec.obstacles, own_pos, self.safe, compat,
+                or obstacle_conflicts(self._spec.obstacles, own_pos, self.safe_obstacle, compat,
                                       self.obstacle_boxes)):
             compat_on = False  # eq. (35) excludes eq. (39) or (41): skip a doomed solve
             st["compat_conflicts"] += 1
@@ -400,6 +465,7 @@ class EMPCPolicy:
             "triggers": {a: s["rule"].events for a, s in agents.items()},
             "terminal_events": {a: s["terminal_events"] for a, s in agents.items()},
             "compat_conflicts": {a: s["compat_conflicts"] for a, s in agents.items()},
+            "clearance_events": {a: s["clearance_events"] for a, s in agents.items()},
             "infeasible_starts": {a: s["infeasible_starts"] for a, s in agents.items()},
             "trigger_steps": {a: list(s["trigger_steps"]) for a, s in agents.items()},
             "solve_times_s": {a: list(s["solve_times"]) for a, s in agents.items()},

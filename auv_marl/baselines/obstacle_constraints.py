@@ -24,10 +24,16 @@ constraint well scaled far away, where G grows like distance^{2q}.
 
 Each constraint is multiplied by an ``active`` flag (0/1 parameter): obstacles farther than
 h from the vehicle are ignored (eq. 7), and an inactive slot is the trivially true 0 ≥ 0.
+
+The rows hold at the sampling instants of the prediction only.  :func:`inter_sample_margin`
+and :func:`one_step_deviation` give the tightening that keeps R_o *between* the samples and
+against the disturbance over one sample (the EMPC policy builds its rows with
+R_o + both, and re-solves when the next sample would break R_o + the first).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -100,6 +106,60 @@ def obstacle_values(p: Any, params: Any, slots: ObstacleSlots, safe: float) -> l
         out.append((act, ca.log(total)))
         i += 7
     return out
+
+
+def inter_sample_margin(limits: np.ndarray, c0: float, dt: float, safe: float) -> float:
+    """m_s ≥ 0 such that clearance ≥ R_o + m_s at two consecutive samples keeps ≥ R_o between.
+
+    Kinematic AUV (Wang et al., eq. 1–2): over one sample T_p the inputs [u, v, w, r] are
+    held, |u|, |v|, |w| ≤ a, |r| ≤ r̄, and the world-frame disturbance is held with
+    ‖C‖ ≤ C₀ (zero-order hold of the plant, no water current).  Let p_k, p_{k+1} be the
+    positions at the samples, D = the smaller of their clearances from one convex obstacle K
+    (sphere, cylinder, box: each is convex; a field's clearance is the minimum over its
+    obstacles, so one obstacle at a time suffices).
+
+    1. Chord.  For every y ∈ K both ends are outside the ball B(y, D).  A segment of length ℓ
+       whose ends lie outside B(y, D) stays at distance ≥ √(D² − ℓ²/4) from y (the nearest
+       point of its line, at distance h from y, splits it into parts a + b = ℓ with
+       √(h² + a²), √(h² + b²) ≥ D, so ℓ ≥ 2√(D² − h²)).  Hence every point of the chord has
+       clearance ≥ √(D² − ℓ²/4), with ℓ ≤ v̄ T_p, v̄ = ‖(a, a, a)‖ + C₀ the speed bound.
+    2. Arc.  The world velocity is R(ψ(t))[u, v] + [0, 0, w] + C: only its horizontal body
+       part (norm ≤ a√2) varies, turning at |ψ̇| ≤ r̄ + C₀.  With the time-parametrised chord
+       c(t) = p_k + (t/T_p)(p_{k+1} − p_k), p(t) − c(t) = ∫₀ᵗ (v − v̄) − (t/T_p)∫₀^{T_p} (v − v̄)
+       for v̄ = v(T_p/2), and ‖v(τ) − v̄‖ ≤ a√2 (r̄ + C₀)|τ − T_p/2|, so
+       ‖p(t) − c(t)‖ ≤ s = a√2 (r̄ + C₀) T_p²/2.
+    3. Clearance is 1-Lipschitz: clearance(p(t)) ≥ √(D² − ℓ²/4) − s ≥ R_o whenever
+       D ≥ √((R_o + s)² + (v̄ T_p/2)²).  So m_s = √((R_o + s)² + (v̄ T_p/2)²) − R_o.
+
+    (Scenario B: a = 2, r̄ = 1, C₀ = 0.05, T_p = 0.1 s, R_o = 1 m: s = 0.015 m, v̄ T_p/2 =
+    0.176 m, m_s = 0.030 m — against v̄ T_p/2 = 0.176 m for the 1-Lipschitz bound alone.)
+
+    Args:
+        limits: (4,) input bounds ``[a_u, a_v, a_w, r̄]``.
+        c0: C₀, bound on ‖C(t)‖ [m/s, rad/s].
+        dt: T_p [s].
+        safe: R_o [m].
+
+    """
+    limits = np.asarray(limits, dtype=float)
+    if limits.shape != (4,) or np.any(limits <= 0) or not (dt > 0 and c0 >= 0 and safe > 0):
+        raise ValueError(f"inter_sample_margin: need limits (4,) > 0, dt > 0, c0 >= 0, "
+                         f"safe > 0; got {limits}, {dt}, {c0}, {safe}")
+    speed = float(np.linalg.norm(limits[:3])) + c0
+    arc = float(np.linalg.norm(limits[:2])) * (limits[3] + c0) * dt**2 / 2.0
+    return math.sqrt((safe + arc) ** 2 + (speed * dt / 2.0) ** 2) - safe
+
+
+def one_step_deviation(limits: np.ndarray, c0: float, dt: float) -> float:
+    """Bound on ‖p_{k+1} − p̂_{k+1}‖: the plant vs. its nominal one-step prediction.
+
+    p̂_{k+1} is the nominal model (C = 0) from the measured η(t_k) under the input about to
+    be applied.  The disturbance adds ≤ C₀ T_p directly, and its yaw part turns the
+    horizontal body velocity (norm ≤ a√2) by ≤ C₀ τ after τ, adding ≤ a√2 C₀ T_p²/2:
+    ε₁ = C₀ T_p (1 + a√2 T_p / 2) (Wang et al., eq. 1, with ‖C‖ ≤ C₀).
+    """
+    limits = np.asarray(limits, dtype=float)
+    return c0 * dt * (1.0 + float(np.linalg.norm(limits[:2])) * dt / 2.0)
 
 
 def slots_for(field: Any) -> ObstacleSlots:

@@ -1,6 +1,8 @@
-"""EMPC/MPC (SPEC §1) on shortened runs: converge, fewer solves, shim parity, constraints,
-the stage-structured OCP (fatrop = IPOPT), dual mode, the failure fallback and its pre-checks,
-and the plan channel (``messaging.PolicyChannel``) against the plain channel transition."""
+"""EMPC/MPC (Wang et al., JMSE) on shortened runs: the headline claims as rates over 10
+perturbed starts (fewer solves, no collision, clearance ≥ R_o, RMSE like MPC's), shim parity,
+constraints, the stage-structured OCP (fatrop = IPOPT), dual mode, the failure fallback and
+its pre-checks, the inter-sample margins, and the plan channel (``messaging.PolicyChannel``)
+against the plain channel transition."""
 
 import dataclasses
 from types import SimpleNamespace
@@ -25,9 +27,11 @@ from auv_marl.baselines.obstacle_constraints import (
     ObstacleSlots,
     RangeMonitor,
     bounding_boxes,
+    inter_sample_margin,
     obstacle_conflicts,
     obstacle_params,
     obstacle_values,
+    one_step_deviation,
     slots_for,
 )
 from auv_marl.cli import run_episode
@@ -36,11 +40,15 @@ from auv_marl.comm.delay import FixedDelay, NoDelay
 from auv_marl.comm.graph import Graph
 from auv_marl.comm.loss import BernoulliLoss, NoLoss
 from auv_marl.dynamics import get_model
+from auv_marl.evaluation.reproduce_empc import _episode, claim_holds
+from auv_marl.evaluation.spread import PerturbedStarts
 from auv_marl.world.obstacles import make_obstacles
 
 STEPS = 40
 SHORT = {"horizon_steps": 10, "max_iter": 60}
-SETTLE_STEPS = 80  # t ≥ 8 s: "after convergence" (evaluation/reproduce_empc.SETTLE_S)
+STARTS = PerturbedStarts(n=10)  # seeds 0–9, initial positions ± 1e-6 m
+A_STEPS = 120  # 12 s: A's solves are over by t = 2 s; RMSE over t ≥ 8 s (reproduce_empc)
+B_STEPS = 200  # 20 s: the first sphere passage, where B's clearance is smallest
 
 
 def _small_ocp(solver, n=6, field=None):
@@ -125,23 +133,26 @@ def test_a_guess_violating_an_inequality_starts_fatrop_from_a_larger_barrier():
 
 
 def test_no_failed_warm_attempt_in_scenario_a():
-    """Scenario A's solves (steps 0–20, default N = 20): none fails its first attempt.
+    """Scenario A's solves (steps 0–25, default N = 20), in ≥ 9 of 10 perturbed starts: no
+    retry and no failure, every solve < 60 iterations, < 250 in all, some with the larger
+    barrier (``FollowerOCP.solve``'s choice by the guess).
 
-    Before the barrier choice of ``FollowerOCP.solve``, auv_2's event at step 10 (its
-    shifted plan inside the 2 m margin around the leader's new prediction) ran 101 fatrop
-    iterations from the warm start, failed and was retried from the terminal controller's
-    rollout (41 more): 142 iterations, about a tenth of EMPC's whole run in A.
+    Before that choice, auv_2's event at step 10 (its shifted plan inside the 2 m margin
+    around the leader's new prediction) ran 101 fatrop iterations from the warm start, failed
+    and was retried from the terminal controller's rollout (41 more): 142 iterations, about a
+    tenth of EMPC's whole run in A (docs/baselines/empc.md, "Barrier choice by the guess").
     """
-    env = auv_marl.make_env("empc_obstacle_free", max_steps=25)
-    m = run_episode(env, make_policy("empc"), 0)
-    stats = m["policy_stats"]
-    assert sum(stats["ocp_solves"].values()) >= 6
-    assert sum(stats["retries"].values()) == 0, stats["retries"]
-    assert sum(stats["failures"].values()) == 0
-    assert sum(stats["infeasible_starts"].values()) >= 1  # the larger barrier was used
-    iterations = [i for its in stats["solve_iterations"].values() for i in its]
-    assert max(iterations) < 60, iterations  # 142 before (101 failed + 41)
-    assert sum(iterations) < 250, iterations  # 303 before, 194 after (measured)
+    holds = []
+    for seed in STARTS.seeds:
+        env = auv_marl.make_env("empc_obstacle_free", max_steps=25, **STARTS.overrides())
+        stats = run_episode(env, make_policy("empc"), seed)["policy_stats"]
+        iterations = [i for its in stats["solve_iterations"].values() for i in its]
+        holds.append(sum(stats["ocp_solves"].values()) >= 6
+                     and sum(stats["retries"].values()) == 0
+                     and sum(stats["failures"].values()) == 0
+                     and sum(stats["infeasible_starts"].values()) >= 1
+                     and max(iterations) < 60 and sum(iterations) < 250)
+    assert sum(holds) >= 9, holds
 
 
 def test_compatibility_conflict_means_the_ocp_is_infeasible():
@@ -373,30 +384,77 @@ def _settled_run(name, steps, **params):
     return policy.stats(), np.asarray(errors), length
 
 
+def test_mpc_solves_at_every_sample(runs):
+    """The comparator's solve count is structural: one OCP per follower and sample (a
+    periodic trigger of one step, no dual mode), whatever the trajectory."""
+    stats = runs["mpc"]["policy_stats"]
+    assert stats["ocp_solves"] == {"auv_1": STEPS, "auv_2": STEPS}
+    assert sum(stats["terminal_events"].values()) == 0
+
+
 @pytest.fixture(scope="module")
-def settled():
-    return {name: _settled_run(name, 120) for name in ("empc", "mpc")}
+def starts_a():
+    """Scenario A, A_STEPS steps, from each perturbed start: EMPC, MPC and the zero policy."""
+    return {name: [_episode("empc_obstacle_free", name, s, A_STEPS, STARTS.jitter)
+                   for s in STARTS.seeds] for name in ("empc", "mpc", "zero")}
 
 
-def test_empc_solves_fewer_ocps_than_mpc(runs):
-    e = sum(runs["empc"]["policy_stats"]["ocp_solves"].values())
-    m = sum(runs["mpc"]["policy_stats"]["ocp_solves"].values())
-    assert m == 2 * STEPS
-    assert m >= 4 * e
+def test_empc_claims_in_a_hold_in_9_of_10_starts(starts_a):
+    """Headline claims in A, paired per start, in ≥ 9 of 10 perturbed starts: MPC solves
+    ≥ 4× as many OCPs as EMPC (with EMPC at its slots), no collision, EMPC's formation RMSE
+    over t ≥ 8 s within 10 % of MPC's (Algorithm 1 step 3: −K_i inside Ω_i), no speed
+    violation.  The zero policy in EMPC's place fails each claim that needs motion."""
+    holds = [claim_holds({"empc": e, "mpc": m})
+             for e, m in zip(starts_a["empc"], starts_a["mpc"])]
+    for claim in ("empc_solves_4x_fewer_ocps", "empc_safe", "mpc_safe",
+                  "empc_rmse_within_10pct_of_mpc", "empc_reaches_target",
+                  "empc_within_speed_bounds"):
+        assert sum(h[claim] for h in holds) >= 9, (claim, holds)
+    assert all(m["formation_rmse"] < 0.1 for m in starts_a["mpc"])  # MPC has converged
+    zero = [claim_holds({"empc": z, "mpc": m})
+            for z, m in zip(starts_a["zero"], starts_a["mpc"])]
+    for claim in ("empc_solves_4x_fewer_ocps", "empc_rmse_within_10pct_of_mpc",
+                  "empc_reaches_target"):
+        assert sum(h[claim] for h in zero) <= 1, (claim, zero)
 
 
-def test_empc_matches_mpc_after_convergence(settled):
-    """Issue 3: EMPC's formation RMSE after convergence within 10 % of MPC's, path length
-    at most MPC's + 5 %, with ≥ 4× fewer solves (Algorithm 1 step 3: −K_i inside Ω_i)."""
-    (e_stats, e_err, e_len), (m_stats, m_err, m_len) = settled["empc"], settled["mpc"]
-    rmse = {k: float(np.sqrt(np.mean(err[SETTLE_STEPS:] ** 2)))
-            for k, err in (("empc", e_err), ("mpc", m_err))}
-    assert rmse["mpc"] < 0.1  # MPC has converged: the comparison is meaningful
-    assert rmse["empc"] <= 1.1 * rmse["mpc"], rmse
-    assert e_len <= 1.05 * m_len
-    assert sum(m_stats["ocp_solves"].values()) >= 4 * sum(e_stats["ocp_solves"].values())
-    assert min(e_stats["terminal_events"].values()) >= 1
-    assert sum(m_stats["terminal_events"].values()) == 0  # MPC: the OCP at every sample
+def test_empc_path_is_not_shorter_than_mpc_in_a(starts_a):
+    """The paper's "EMPC's path is shorter than MPC's" is not reproduced (docs/baselines/
+    empc.md, "Reproduction"): EMPC's path is the longer one in ≥ 9 of 10 starts, by < 5 %.
+    Stated as the rate of the non-reproduced claim, so that it cannot XPASS on another CPU."""
+    pairs = list(zip(starts_a["empc"], starts_a["mpc"]))
+    shorter = [e["path_length"] < m["path_length"] for e, m in pairs]
+    assert sum(shorter) <= 1, shorter
+    assert sum(e["path_length"] <= 1.05 * m["path_length"] for e, m in pairs) >= 9
+
+
+@pytest.fixture(scope="module")
+def starts_b():
+    """Scenario B, B_STEPS steps, from each perturbed start: EMPC, formation_pd and zero."""
+    return {name: [_episode("empc_obstacles", name, s, B_STEPS, STARTS.jitter)
+                   for s in STARTS.seeds] for name in ("empc", "formation_pd", "zero")}
+
+
+def test_empc_claims_in_b_hold_in_9_of_10_starts(starts_b):
+    """Headline claims in B (obstacles), first B_STEPS steps (through the first sphere
+    passage, where the clearance is smallest), in ≥ 9 of 10 perturbed starts: EMPC solves
+    ≤ 1/4 of MPC's OCPs (MPC: one per follower and step, ``test_mpc_solves_at_every_sample``),
+    0 collisions, min clearance ≥ R_o, every follower within 1 m of its slot at the end.  A
+    tracker without avoidance (``formation_pd``) breaks R_o and the zero policy never
+    reaches its slots: both fail the claim."""
+    safe = auv_marl.make_env("empc_obstacles").scenario.baseline["safe_distance"]
+    mpc_solves = 2 * B_STEPS
+
+    def claim(run):
+        return (run["collisions"] == 0 and run["min_obstacle_clearance"] >= safe
+                and run["reached_target"]
+                and 4 * sum(run["ocp_solves"].values()) <= mpc_solves)
+
+    assert sum(claim(r) for r in starts_b["empc"]) >= 9, [
+        (r["min_obstacle_clearance"], r["collisions"], r["ocp_solves"]) for r in starts_b["empc"]]
+    for name in ("formation_pd", "zero"):
+        assert sum(claim(r) for r in starts_b[name]) <= 1, name
+    assert sum(r["min_obstacle_clearance"] < safe for r in starts_b["formation_pd"]) >= 9
 
 
 def test_terminal_mode_needs_the_invariant_set():
@@ -414,12 +472,6 @@ def test_failed_solves_fall_back_and_are_counted():
     assert sum(stats["failures"].values()) >= 12
     assert sum(stats["ocp_solves"].values()) == 24
     assert np.isfinite(m["final_formation_error"])
-
-
-def test_empc_and_mpc_reduce_formation_error(runs):
-    for name in ("empc", "mpc"):
-        assert runs[name]["final_formation_error"] < 1.0, name
-    assert runs["zero"]["final_formation_error"] > 1.0  # the zero policy fails the same check
 
 
 def test_speed_bounds_respected(runs):
@@ -440,37 +492,106 @@ def test_rejects_wrong_model():
 
 
 @pytest.mark.slow
-def test_empc_keeps_clearance_in_b_where_nominal_collides():
-    """Scenario B (SPEC §1): clearance ≥ R_o with no collision; formation_pd collides."""
-    env = auv_marl.make_env("empc_obstacles", max_steps=200)
-    m = run_episode(env, make_policy("empc"), 0)
-    safe = env.scenario.baseline["safe_distance"]
-    assert m["min_clearance"] >= safe - 0.05
-    assert m["collisions"] == 0
-    env = auv_marl.make_env("empc_obstacles", max_steps=200)
-    nominal = run_episode(env, make_policy("formation_pd"), 0)
-    assert nominal["min_clearance"] < safe and nominal["collisions"] > 0
-
-
-@pytest.mark.slow
 def test_reproduce_quick_has_issue_keys():
-    from auv_marl.evaluation.reproduce_empc import format_report, reproduce
+    """``reproduce``'s keys: medians per scenario and policy, a spread per figure and case,
+    claim rates per scenario, the random-field section; the report prints them."""
+    from auv_marl.evaluation.reproduce_empc import CLAIMS, FIGURES, format_report, reproduce
 
-    result = reproduce(quick=True)
+    starts = PerturbedStarts(n=2)
+    result = reproduce(quick=True, starts=starts)
     keys = {"ocp_solves", "wall_time_s", "path_length", "formation_rmse",
             "min_obstacle_clearance", "min_inter_vehicle_distance", "speed_violations",
             "reached_target"}
     for scenario in ("A", "B"):
         for policy in ("empc", "mpc", "backstepping", "backstepping_saturated"):
             assert keys <= set(result[scenario][policy])
+            for figure in FIGURES:
+                entry = result["spread"][figure][f"{scenario}/{policy}"]
+                assert entry["n"] == 2 and len(entry["values"]) == 2
         ratios = result[scenario]["empc"]["mpc_over_empc"]
         assert set(ratios) == {"ocp_solves", "wall_time", "policy_time"}
         for policy in ("empc", "mpc"):
-            run = result[scenario][policy]
-            assert 0 < run["policy_wall_time_s"] < run["wall_time_s"]
-            assert run["env_wall_time_s"] == pytest.approx(
-                run["wall_time_s"] - run["policy_wall_time_s"])
-    assert "Scenario B" in format_report(result)
+            sp = {f: result["spread"][f][f"{scenario}/{policy}"]["values"]
+                  for f in ("wall_time_s", "policy_wall_time_s", "env_wall_time_s")}
+            for wall, inside, rest in zip(*sp.values()):
+                assert 0 < inside < wall and rest == pytest.approx(wall - inside)
+    assert set(result["rates"]) <= set(CLAIMS)
+    assert result["rates"]["empc_safe"]["B"]["n"] == 2
+    assert set(result["random_fields"]["rates"]) == {"empc", "formation_pd"}
+    report = format_report(result)
+    assert "Scenario B" in report and "Claims" in report and "Random obstacle fields" in report
+
+
+def test_inter_sample_margin_bounds_the_clearance_between_samples():
+    """``inter_sample_margin``'s derivation, checked on the plant: random one-step arcs of the
+    kinematic AUV at its bounds (inputs and a held disturbance with ‖C‖ ≤ C₀), re-integrated
+    on a fine grid; for random spheres and boxes near the arc, the clearance anywhere on it is
+    ≥ √(D² − (v̄T_p/2)²) − s (D: the smaller clearance at its two ends).  Hence clearance
+    ≥ R_o + m_s at both samples keeps ≥ R_o between; ``one_step_deviation`` bounds the
+    disturbance's displacement from the nominal one-step prediction."""
+    model = get_model("kinematic_auv")
+    params = model.presets["empc"]
+    limits, c0, dt, safe = np.array([2.0, 2.0, 2.0, 1.0]), 0.05, 0.1, 1.0
+    margin = inter_sample_margin(limits, c0, dt, safe)
+    eps1 = one_step_deviation(limits, c0, dt)
+    assert 0.02 < margin < 0.05 and 0.005 < eps1 < 0.006
+    rng = np.random.default_rng(0)
+    m = 4000
+    x0 = np.column_stack([np.zeros((m, 3)), rng.uniform(-np.pi, np.pi, m)])
+    u = rng.choice([-1.0, 1.0], (m, 4)) * limits * rng.uniform(0.9, 1.0, (m, 4))
+    direction = rng.normal(size=(m, 4))
+    dist = c0 * direction / np.linalg.norm(direction, axis=1, keepdims=True)
+    zero = np.zeros((m, 3))
+    path, x = [x0[:, :3]], x0
+    for _ in range(50):
+        x = model.rk4_step(x, dt / 50, u, dist, zero, params, np)
+        path.append(x[:, :3])
+    path = np.stack(path, axis=1)  # (m, 51, 3)
+    nominal = model.rk4_step(x0, dt, u, np.zeros((m, 4)), zero, params, np)
+    assert np.max(np.linalg.norm(nominal[:, :3] - path[:, -1], axis=1)) <= eps1
+    speed = np.linalg.norm(limits[:3]) + c0
+    arc = np.linalg.norm(limits[:2]) * (limits[3] + c0) * dt**2 / 2
+    # spheres of radius 0.5 … 3 m whose surface passes 0.9–1.2 m from the arc's midpoint
+    normal = rng.normal(size=(m, 3))
+    normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+    radius = rng.uniform(0.5, 3.0, m)
+    centre = path[:, 25] + normal * (radius + rng.uniform(0.9, 1.2, m))[:, None]
+    clearance = np.linalg.norm(path - centre[:, None], axis=2) - radius[:, None]
+    ends = np.minimum(clearance[:, 0], clearance[:, -1])
+    bound = np.sqrt(np.maximum(ends**2 - (speed * dt / 2) ** 2, 0.0)) - arc
+    assert np.all(clearance.min(axis=1) >= bound - 1e-9)
+    kept = ends >= safe + margin
+    assert kept.sum() > 100 and np.all(clearance[kept].min(axis=1) >= safe)
+    # boxes (convex, with edges and corners): the same bound from the exact distances
+    half = rng.uniform(0.2, 2.0, (m, 3))
+    box_centre = path[:, 25] + normal * (np.linalg.norm(half, axis=1) + 1.0)[:, None]
+    gap = np.abs(path - box_centre[:, None]) - half[:, None]
+    to_box = np.linalg.norm(np.maximum(gap, 0.0), axis=2)  # outside: every point here is
+    assert np.all(np.max(gap, axis=2) > 0)
+    ends = np.minimum(to_box[:, 0], to_box[:, -1])
+    bound = np.sqrt(np.maximum(ends**2 - (speed * dt / 2) ** 2, 0.0)) - arc
+    assert np.all(to_box.min(axis=1) >= bound - 1e-9)
+    with pytest.raises(ValueError, match="inter_sample_margin"):
+        inter_sample_margin(limits[:3], c0, dt, safe)
+
+
+def test_clearance_events_only_with_obstacles_and_the_rows_tightened():
+    """Scenario A has no obstacle: no clearance event and the same OCP rows as the paper's
+    but for the obstacle radius; in B the OCP's obstacle rows use R_o + m_s + ε₁."""
+    env = auv_marl.make_env("empc_obstacles", max_steps=2)
+    policy = make_policy("empc", **SHORT)
+    run_episode(env, policy, 0)
+    limits = np.array([2.0, 2.0, 2.0, 1.0])
+    expected = 1.0 + inter_sample_margin(limits, 0.05, 0.1, 1.0) + one_step_deviation(
+        limits, 0.05, 0.1)
+    assert policy.safe_obstacle == pytest.approx(expected)
+    assert policy.ocps["auv_1"].safe == pytest.approx(expected)
+    paper = make_policy("empc", inter_sample=False, **SHORT)
+    run_episode(auv_marl.make_env("empc_obstacles", max_steps=2), paper, 0)
+    assert paper.ocps["auv_1"].safe == 1.0
+    stats = run_episode(auv_marl.make_env("empc_obstacle_free", max_steps=20),
+                        make_policy("empc", **SHORT), 0)["policy_stats"]
+    assert sum(stats["clearance_events"].values()) == 0
 
 
 def _trigger_steps_with_injected_plan(steps, inject_at=None):
