@@ -65,7 +65,7 @@ class Renderer:
         self.leader_trail = self.leader_trail[-TRAIL_LENGTH:]
         ax = self.ax
         ax.cla()
-        self._draw_obstacles(ax)
+        draw_obstacles(ax, spec.obstacles.obstacles)
         trail = np.asarray(self.trails)  # (T, N, 3)
         lead_trail = np.asarray(self.leader_trail)
         ax.plot(lead_trail[:, 0], lead_trail[:, 1], lead_trail[:, 2], "r--", lw=1)
@@ -100,38 +100,6 @@ class Renderer:
             self._plt.pause(0.001)
         return frame
 
-    def _draw_obstacles(self, ax) -> None:
-        u, v = np.mgrid[0 : 2 * np.pi : 16j, 0 : np.pi : 8j]
-        for obstacle in self.spec.obstacles.obstacles:
-            kind = type(obstacle).__name__
-            if kind == "Sphere":
-                c, r = np.asarray(obstacle.center), float(obstacle.radius)
-                ax.plot_wireframe(
-                    c[0] + r * np.cos(u) * np.sin(v),
-                    c[1] + r * np.sin(u) * np.sin(v),
-                    c[2] + r * np.cos(v),
-                    color="gray",
-                    lw=0.4,
-                )
-            elif kind == "VerticalCylinder":
-                c, r = np.asarray(obstacle.center_xy), float(obstacle.radius)
-                theta, z = np.mgrid[0 : 2 * np.pi : 16j, 0:1:2j]
-                zz = obstacle.z_min + z * (obstacle.z_max - obstacle.z_min)
-                ax.plot_wireframe(
-                    c[0] + r * np.cos(theta), c[1] + r * np.sin(theta), zz, color="gray", lw=0.4
-                )
-            elif kind == "Box":
-                c, h = np.asarray(obstacle.center), np.asarray(obstacle.half_extents)
-                corners = (
-                    np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
-                    * h
-                    + c
-                )
-                for a in range(8):
-                    for b in range(a + 1, 8):
-                        if np.sum(np.abs(corners[a] - corners[b]) > 1e-9) == 1:
-                            ax.plot(*zip(corners[a], corners[b]), color="gray", lw=0.6)
-
     def close(self) -> None:
         """Close the figure."""
         if self.human:
@@ -148,3 +116,37 @@ def write_gif(frames: list[np.ndarray], path: str | Path, fps: int = 10) -> Path
     path = Path(path)
     images[0].save(path, save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0)
     return path
+
+
+def draw_obstacles(ax, obstacles) -> None:
+    """Wireframes of spheres, vertical cylinders and boxes on a 3-D matplotlib axis."""
+    u, v = np.mgrid[0 : 2 * np.pi : 16j, 0 : np.pi : 8j]
+    for obstacle in obstacles:
+        kind = type(obstacle).__name__
+        if kind == "Sphere":
+            c, r = np.asarray(obstacle.center), float(obstacle.radius)
+            ax.plot_wireframe(
+                c[0] + r * np.cos(u) * np.sin(v),
+                c[1] + r * np.sin(u) * np.sin(v),
+                c[2] + r * np.cos(v),
+                color="gray",
+                lw=0.4,
+            )
+        elif kind == "VerticalCylinder":
+            c, r = np.asarray(obstacle.center_xy), float(obstacle.radius)
+            theta, z = np.mgrid[0 : 2 * np.pi : 16j, 0:1:2j]
+            zz = obstacle.z_min + z * (obstacle.z_max - obstacle.z_min)
+            ax.plot_wireframe(
+                c[0] + r * np.cos(theta), c[1] + r * np.sin(theta), zz, color="gray", lw=0.4
+            )
+        elif kind == "Box":
+            c, h = np.asarray(obstacle.center), np.asarray(obstacle.half_extents)
+            corners = (
+                np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+                * h
+                + c
+            )
+            for a in range(8):
+                for b in range(a + 1, 8):
+                    if np.sum(np.abs(corners[a] - corners[b]) > 1e-9) == 1:
+                        ax.plot(*zip(corners[a], corners[b]), color="gray", lw=0.6)

@@ -101,6 +101,8 @@ class BatchedFormationEnv:
 
     """
 
+    render_mode = None  # no rendering here: ``render_copy`` draws one copy's state
+
     def __init__(
         self,
         scenario: str | Scenario = "training_small",

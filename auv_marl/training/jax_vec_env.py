@@ -112,9 +112,38 @@ class JaxFormationVecEnv(VecEnv):
 
     def env_method(self, method_name: str, *method_args, indices: Any = None,
                    **method_kwargs) -> list[Any]:
-        """Call a method of the batched env once, result repeated per row."""
+        """Call a method of the batched env once (all rows), result repeated per row.
+
+        Raises:
+            ValueError: ``indices`` names a subset of the rows: every row shares the one
+                batched env, so e.g. ``reset`` cannot act on some rows only.
+        """
+        rows = list(self._get_indices(indices))
+        if sorted(rows) != list(range(self.num_envs)):
+            raise ValueError(
+                f"JaxFormationVecEnv.env_method({method_name!r}, indices={indices!r}): rows "
+                f"share one batched env of {self.n_copies} copies, so a method acts on all "
+                f"{self.num_envs} rows; call it without indices"
+            )
         result = getattr(self.batched, method_name)(*method_args, **method_kwargs)
-        return [result] * len(self._get_indices(indices))
+        return [result] * len(rows)
+
+    def get_images(self) -> list[np.ndarray]:
+        """One RGB frame per row: the row's copy drawn by the FormationEnv renderer."""
+        import jax
+
+        from auv_marl.envs.render import Renderer
+
+        if self.batched.state is None:
+            raise RuntimeError("call reset() before get_images()")
+        renderer = Renderer(self.batched.spec)
+        frames = []
+        for copy in range(self.n_copies):
+            state = jax.tree_util.tree_map(lambda x, c=copy: np.asarray(x[c]),
+                                           self.batched.state)
+            renderer.clear_trails()
+            frames.extend([renderer.draw(state)] * self.n_agents)
+        return frames
 
     def env_is_wrapped(self, wrapper_class: type, indices: Any = None) -> list[bool]:
         """No gymnasium wrappers inside."""

@@ -92,6 +92,20 @@ class TrainConfig:
                 raise ValueError(f"{name}: expected >= 1, got {getattr(self, name)}")
 
 
+def rollout_timesteps(config: TrainConfig) -> int:
+    """Timesteps one SB3 PPO rollout collects: ``n_steps`` × rows (copies × agents)."""
+    from auv_marl.scenario import load_scenario
+
+    agents = load_scenario(config.scenario, **config.overrides).n_followers
+    return config.ppo.n_steps * config.n_envs * agents
+
+
+def trained_timesteps(config: TrainConfig) -> int:
+    """``total_timesteps`` rounded up to whole rollouts: what SB3 PPO actually trains."""
+    rollout = rollout_timesteps(config)
+    return -(-config.total_timesteps // rollout) * rollout
+
+
 def load_train_config(path: str | Path, **overrides: Any) -> TrainConfig:
     """Load a TrainConfig YAML (bundled name under configs/train/ or a path)."""
     candidate = Path(path)
@@ -200,7 +214,8 @@ def train(config: TrainConfig, resume: str | None = None, device: str = "auto",
         save_freq=max(config.checkpoint_every // vec.num_envs, 1),
         save_path=str(log_dir / "checkpoints"), name_prefix="ppo",
     )
-    model.learn(total_timesteps=config.total_timesteps, callback=checkpoint,
+    # PPO stops only after whole rollouts: ask for that count, so the bar ends at its total
+    model.learn(total_timesteps=trained_timesteps(config), callback=checkpoint,
                 reset_num_timesteps=resume is None, progress_bar=progress,
                 tb_log_name="ppo")
     final = log_dir / "final.zip"

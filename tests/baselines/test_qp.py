@@ -172,3 +172,30 @@ def test_recorded_filter_problems_every_path_agrees(recorded_filter_problems, mo
         previous = fast.active
     assert n_corrected > 100
     assert all(count > 10 for count in calls.values()), calls
+
+
+def test_matches_daqp_on_random_problems(random_projection_qp):
+    """Cross-check against an independent dual active-set solver, DAQP (Arnström et al. 2022).
+
+    Same minimiser (1e-6) wherever DAQP finds the problem feasible, and the same verdict.
+    """
+    import daqp  # dev extra: the cross-check runs wherever the README install ran
+    rng = np.random.default_rng(2026)
+    compared = infeasible = 0
+    for _ in range(400):
+        x0, w, a, b, lower, upper = random_projection_qp(rng, max_n=7, max_m=8)
+        n = len(x0)
+        big = 1e30
+        lo = np.concatenate([np.where(np.isfinite(lower), lower, -big), b])
+        hi = np.concatenate([np.where(np.isfinite(upper), upper, big), np.full(len(b), big)])
+        x_ref, _, exitflag, _ = daqp.solve(np.diag(w), -w * x0, a.reshape(len(b), n), hi, lo,
+                                           np.zeros(n + len(b), dtype=np.int32))
+        ours = solve_projection_qp(x0, w, a, b, lower, upper)
+        if exitflag == -1:  # DAQP: infeasible
+            assert not ours.feasible
+            infeasible += 1
+            continue
+        assert exitflag == 1 and ours.feasible
+        np.testing.assert_allclose(ours.x, x_ref, atol=1e-6)
+        compared += 1
+    assert compared > 250 and infeasible > 5, (compared, infeasible)

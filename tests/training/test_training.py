@@ -193,3 +193,26 @@ def test_record_episode_statistics_over_the_gymnasium_views():
             if terminated or truncated:
                 break
         assert info["episode"]["l"] == 5 and "formation_rmse" in info["episode_metrics"]
+
+
+def test_jax_vec_env_follows_the_sb3_vecenv_contract(recwarn):
+    vec = _vec(n_envs=2)
+    assert not [w for w in recwarn.list if "render_mode" in str(w.message)], \
+        "SB3 must find render_mode (None) instead of warning"
+    vec.reset()
+    with pytest.raises(ValueError, match=r"indices=\[0\].*share one batched env"):
+        vec.env_method("reset", indices=[0])
+    assert len(vec.env_method("reset")) == vec.num_envs
+    images = vec.get_images()
+    assert len(images) == vec.num_envs and images[0].dtype == np.uint8 and images[0].ndim == 3
+    assert not np.array_equal(images[0], images[vec.n_agents]), "each copy is drawn from its state"
+
+
+def test_trained_timesteps_are_whole_rollouts():
+    from auv_marl.training.train import TrainConfig, rollout_timesteps, trained_timesteps
+
+    config = TrainConfig(n_envs=2, total_timesteps=100)
+    assert rollout_timesteps(config) == config.ppo.n_steps * 2 * 3
+    assert trained_timesteps(config) == rollout_timesteps(config)
+    exact = TrainConfig(n_envs=2, total_timesteps=3 * rollout_timesteps(config))
+    assert trained_timesteps(exact) == exact.total_timesteps
