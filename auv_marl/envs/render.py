@@ -22,8 +22,10 @@ TRAIL_LENGTH = 200  # steps of trail kept per vehicle
 class Renderer:
     """Draws vehicles, trails, obstacles, formation targets and communication links.
 
-    ``draw`` returns an ``(H, W, 3)`` uint8 array; in human mode it also shows the figure
-    in a window (``plt.pause``), when a display backend is available.
+    The scene's artists are made once (obstacle wireframes, one line per trail, markers,
+    links) and ``draw`` only moves them, so a frame costs one canvas draw. ``draw`` returns an
+    ``(H, W, 3)`` uint8 array; in human mode it also shows the figure in a window
+    (``plt.pause``), when a display backend is available.
     """
 
     def __init__(self, spec: CoreSpec, human: bool = False, size: tuple[int, int] = (640, 480)):
@@ -33,6 +35,8 @@ class Renderer:
             matplotlib.use("Agg", force=False)
         import matplotlib.pyplot as plt
         from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.ticker import MaxNLocator
+        from mpl_toolkits.mplot3d.art3d import Line3DCollection
 
         self.spec = spec
         self.human = human
@@ -45,9 +49,29 @@ class Renderer:
 
             self.fig = Figure(figsize=(size[0] / dpi, size[1] / dpi), dpi=dpi)
             FigureCanvasAgg(self.fig)
-        self.ax = self.fig.add_subplot(projection="3d")
+        self.ax = ax = self.fig.add_subplot(projection="3d")
         self.trails: list[np.ndarray] = []
         self.leader_trail: list[np.ndarray] = []
+        draw_obstacles(ax, spec.obstacles.obstacles)
+        empty = ([], [], [])
+        (self._leader_trail,) = ax.plot(*empty, "r--", lw=1)
+        (self._leader,) = ax.plot(*empty, "r*", ms=9, label="leader")
+        self._trails, self._markers = [], []
+        for group in spec.groups:
+            color = TYPE_COLORS.get(group.model.name, "k")
+            self._trails += [ax.plot(*empty, color=color, lw=0.8)[0] for _ in range(group.count)]
+            self._markers.append(ax.plot(*empty, "o", color=color, ms=5,
+                                         label=group.model.name)[0])
+        (self._desired,) = ax.plot(*empty, "kx", ms=4)
+        self._link_pairs = np.argwhere(spec.channels[0].graph.receive_matrix)
+        self._links = Line3DCollection([np.zeros((2, 3))] * max(1, len(self._link_pairs)),
+                                       colors="gray", linewidths=0.5, alpha=0.5)
+        ax.add_collection3d(self._links, autolim=False)
+        for axis, label in ((ax.xaxis, "x [m]"), (ax.yaxis, "y [m]"), (ax.zaxis, "z [m]")):
+            axis.set_label_text(label)
+            axis.set_major_locator(MaxNLocator(4))  # tick labels are most of a frame's cost
+        self._title = ax.set_title("", fontsize=9)
+        ax.legend(loc="upper left", fontsize=7)
 
     def clear_trails(self) -> None:
         """Forget the drawn trails (a new episode starts)."""
@@ -57,43 +81,32 @@ class Renderer:
     def draw(self, state: core.CoreState, metrics=None) -> np.ndarray:
         """Render ``state``; returns the RGB frame."""
         spec = self.spec
-        pos = core.positions(spec, state, np)
-        leader = np.asarray(state.leader[:3])
+        pos = np.asarray(core.positions(spec, state, np), float)
+        leader = np.asarray(state.leader[:3], float)
         self.trails.append(pos.copy())
         self.leader_trail.append(leader.copy())
         self.trails = self.trails[-TRAIL_LENGTH:]
         self.leader_trail = self.leader_trail[-TRAIL_LENGTH:]
-        ax = self.ax
-        ax.cla()
-        draw_obstacles(ax, spec.obstacles.obstacles)
         trail = np.asarray(self.trails)  # (T, N, 3)
         lead_trail = np.asarray(self.leader_trail)
-        ax.plot(lead_trail[:, 0], lead_trail[:, 1], lead_trail[:, 2], "r--", lw=1)
-        ax.scatter(*leader, c="red", marker="*", s=80, label="leader")
+        self._leader_trail.set_data_3d(*lead_trail.T)
+        self._leader.set_data_3d(*leader[:, None])
+        for i, line in enumerate(self._trails):
+            line.set_data_3d(*trail[:, i].T)
+        for group, marker in zip(spec.groups, self._markers):
+            marker.set_data_3d(*pos[group.start : group.start + group.count].T)
         psi = np.full(spec.n_followers, state.leader[3])
         desired = leader + core.formation_offsets(spec, state.step * spec.dt, psi, np)
-        for group in spec.groups:
-            color = TYPE_COLORS.get(group.model.name, "k")
-            sl = slice(group.start, group.start + group.count)
-            for i in range(group.start, group.start + group.count):
-                ax.plot(trail[:, i, 0], trail[:, i, 1], trail[:, i, 2], color=color, lw=0.8)
-            ax.scatter(pos[sl, 0], pos[sl, 1], pos[sl, 2], c=color, s=30, label=group.model.name)
-        ax.scatter(desired[:, 0], desired[:, 1], desired[:, 2], c="k", marker="x", s=15)
-        receive = spec.channels[0].graph.receive_matrix
+        self._desired.set_data_3d(*np.asarray(desired).T)
         nodes = np.concatenate([leader[None], pos])
-        for i, j in zip(*np.nonzero(receive)):
-            ax.plot(*zip(nodes[i], nodes[j]), color="gray", lw=0.5, alpha=0.5)
+        self._links.set_segments([(nodes[i], nodes[j]) for i, j in self._link_pairs])
         everything = np.concatenate([trail.reshape(-1, 3), lead_trail, desired])
         center = everything.mean(axis=0)
         half = max(np.ptp(everything, axis=0).max() / 2.0, 5.0) * 1.1
-        ax.set_xlim(center[0] - half, center[0] + half)
-        ax.set_ylim(center[1] - half, center[1] + half)
-        ax.set_zlim(center[2] - half, center[2] + half)
-        ax.set_xlabel("x [m]")
-        ax.set_ylabel("y [m]")
-        ax.set_zlabel("z [m]")
-        ax.set_title(f"{spec.scenario.name}  t = {state.step * spec.dt:.1f} s", fontsize=9)
-        ax.legend(loc="upper left", fontsize=7)
+        self.ax.set_xlim(center[0] - half, center[0] + half)
+        self.ax.set_ylim(center[1] - half, center[1] + half)
+        self.ax.set_zlim(center[2] - half, center[2] + half)
+        self._title.set_text(f"{spec.scenario.name}  t = {state.step * spec.dt:.1f} s")
         self.fig.canvas.draw()
         frame = np.asarray(self.fig.canvas.buffer_rgba())[..., :3].copy()
         if self.human:
