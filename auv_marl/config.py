@@ -14,16 +14,85 @@ keys).
 from __future__ import annotations
 
 import dataclasses
+import math
 import types
 import typing
 from collections.abc import Mapping
+from pathlib import Path
 from typing import Any, TypeVar
 
+import numpy as np
+import yaml
+
 T = TypeVar("T")
+
+MAX_CONFIG_BYTES = 1 << 20  # a config file larger than 1 MiB is a mistake
+MAX_CONFIG_VALUES = 100_000  # values after expanding YAML aliases (an alias bomb stops here)
 
 
 class ConfigError(ValueError):
     """A config value is invalid; the message names the file and key path."""
+
+
+class _StrictLoader(yaml.SafeLoader):
+    """PyYAML's safe loader that also rejects duplicate keys in a mapping."""
+
+    def construct_mapping(self, node, deep=False):  # noqa: D102 (PyYAML API)
+        seen = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            if key in seen:
+                mark = key_node.start_mark
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"duplicate key {key!r} (line {mark.line + 1})", mark)
+            seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+
+def _count_values(data: Any, limit: int) -> int:
+    """Values in ``data`` with aliases expanded, counting stops just past ``limit``."""
+    count, stack = 0, [data]
+    while stack:
+        item = stack.pop()
+        count += 1
+        if count > limit:
+            return count
+        if isinstance(item, Mapping):
+            stack.extend(item.values())
+        elif isinstance(item, list):
+            stack.extend(item)
+    return count
+
+
+def load_yaml(path: str | Path) -> Any:
+    """Read a YAML config file strictly; every problem is a :class:`ConfigError` naming it.
+
+    UTF-8 only, at most ``MAX_CONFIG_BYTES``, safe tags only (no ``!!python/...``), no
+    duplicate keys, and at most ``MAX_CONFIG_VALUES`` values once aliases are expanded.
+    """
+    path = Path(path)
+    if path.is_dir():
+        raise ConfigError(f"{path}: is a directory, expected a YAML file")
+    try:
+        raw = path.read_bytes()
+    except OSError as error:
+        raise ConfigError(f"{path}: cannot read: {error.strerror or error}") from error
+    if len(raw) > MAX_CONFIG_BYTES:
+        raise ConfigError(f"{path}: {len(raw)} bytes, more than a config file may have "
+                          f"({MAX_CONFIG_BYTES})")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise ConfigError(f"{path}: not UTF-8 text (byte {error.start})") from error
+    try:
+        data = yaml.load(text, Loader=_StrictLoader)  # noqa: S506 (a SafeLoader subclass)
+    except yaml.YAMLError as error:
+        detail = " ".join(str(error).split())
+        raise ConfigError(f"{path}: invalid YAML: {detail}") from error
+    if _count_values(data, MAX_CONFIG_VALUES) > MAX_CONFIG_VALUES:
+        raise ConfigError(f"{path}: expands to more than {MAX_CONFIG_VALUES} values "
+                          "(YAML aliases?)")
+    return data
 
 
 def _type_name(value: Any) -> str:
@@ -68,12 +137,15 @@ def _convert(annotation: Any, value: Any, where: str) -> Any:
             raise ConfigError(f"{where}: expected true/false, got {_type_name(value)}")
         return value
     if annotation is int:
-        if isinstance(value, bool) or not isinstance(value, int):
+        if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
             raise ConfigError(f"{where}: expected an integer, got {_type_name(value)}")
-        return value
+        return int(value)
     if annotation is float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer,
+                                                            np.floating)):
             raise ConfigError(f"{where}: expected a number, got {_type_name(value)}")
+        if not math.isfinite(value):
+            raise ConfigError(f"{where}: expected a finite number, got {value}")
         return float(value)
     if annotation is str:
         if not isinstance(value, str):

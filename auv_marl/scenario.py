@@ -20,9 +20,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
+import numpy as np
 
-from auv_marl.config import ConfigError, from_mapping
+from auv_marl.config import ConfigError, from_mapping, load_yaml
 
 SCENARIO_DIR = Path(__file__).parent / "configs" / "scenarios"
 
@@ -115,6 +115,10 @@ class LeaderSpec:
             raise ValueError(
                 f"transmit_period_steps: expected >= 1, got {self.transmit_period_steps}"
             )
+        for name in ("gain", "max_speed", "max_yaw_rate"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"{name}: expected a finite number > 0, got {value}")
 
 
 @dataclass(frozen=True)
@@ -178,8 +182,9 @@ class RewardWeights:
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
-            if getattr(self, f.name) < 0:
-                raise ValueError(f"{f.name}: expected >= 0, got {getattr(self, f.name)}")
+            value = getattr(self, f.name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ValueError(f"{f.name}: expected a finite number >= 0, got {value}")
         if self.team_share > 1:
             raise ValueError(f"team_share: expected in [0, 1], got {self.team_share}")
 
@@ -225,10 +230,19 @@ class Scenario:
             raise ValueError(f"dt: expected a finite number > 0, got {self.dt}")
         if self.max_steps < 1:
             raise ValueError(f"max_steps: expected >= 1, got {self.max_steps}")
+        if self.seed < 0:
+            raise ValueError(f"seed: expected an integer >= 0, got {self.seed}")
+        if self.n_followers > MAX_FOLLOWERS:
+            raise ValueError(
+                f"team: {self.n_followers} followers, more than the {MAX_FOLLOWERS} supported "
+                "(the channels hold (N + 1)² links per step)"
+            )
         if not self.team:
             raise ValueError("team: at least one vehicle group is required")
-        if self.collision_radius < 0 or self.vehicle_radius < 0:
-            raise ValueError("collision_radius and vehicle_radius must be >= 0")
+        for name in ("collision_radius", "vehicle_radius"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ValueError(f"{name}: expected a finite number >= 0, got {value}")
         jitter = self.initial_position_jitter
         if not (math.isfinite(jitter) and jitter >= 0):
             raise ValueError(
@@ -251,6 +265,8 @@ class Scenario:
         return tuple(names)
 
 
+MAX_FOLLOWERS = 1024
+
 ENV_VERSION = 0  # version of the env ids (``auv_marl/<CamelCaseName>-v0``)
 
 
@@ -266,6 +282,11 @@ def list_scenarios() -> list[str]:
 
 
 def _resolve_path(name_or_path: str | Path) -> Path:
+    if not isinstance(name_or_path, (str, Path)):
+        raise ConfigError(
+            f"scenario: expected a bundled name, a .yaml path or a Scenario, got "
+            f"{type(name_or_path).__name__} {name_or_path!r:.60}"
+        )
     path = Path(name_or_path)
     if path.suffix in (".yaml", ".yml") and path.exists():
         return path
@@ -322,8 +343,7 @@ def load_scenario(name_or_path: str | Path | Scenario, **overrides: Any) -> Scen
     else:
         path = _resolve_path(name_or_path)
         source = str(path)
-        with open(path, encoding="utf-8") as handle:
-            data = yaml.safe_load(handle)
+        data = load_yaml(path)
         if not isinstance(data, dict):
             raise ConfigError(f"{source}: expected a mapping at the top level")
         try:
@@ -361,6 +381,8 @@ def _apply_overrides(scenario: Scenario, overrides: dict[str, Any], source: str)
         except ConfigError as error:
             raise ConfigError(f"{source}: {error}") from error
     if n_followers is not None:
+        if isinstance(n_followers, np.integer):
+            n_followers = int(n_followers)
         if isinstance(n_followers, bool) or not isinstance(n_followers, int) or n_followers < 1:
             raise ConfigError(
                 f"{source}: override n_followers: expected an integer >= 1, got {n_followers!r}"

@@ -209,3 +209,66 @@ def test_n_followers_override_needs_a_resizable_scenario(name):
 def test_badly_typed_overrides_are_rejected_with_config_error(overrides, needle):
     with pytest.raises(ConfigError, match=needle):
         auv_marl.load_scenario("training_small", **overrides)
+
+
+NON_FINITE = [
+    ("reward weight nan", lambda d: d.setdefault("reward", {}).update(formation=float("nan")),
+     ["reward.formation", "finite"]),
+    ("reward weight inf", lambda d: d.setdefault("reward", {}).update(comm=float("inf")),
+     ["reward.comm", "finite"]),
+    ("collision_radius nan", lambda d: d.update(collision_radius=float("nan")),
+     ["collision_radius", "finite"]),
+    ("initial_low nan", lambda d: d["team"][0]["initial_low"].__setitem__(0, float("nan")),
+     ["team[0].initial_low[0]", "finite"]),
+    ("leader gain nan", lambda d: d["leader"].update(gain=float("nan")), ["leader.gain"]),
+    ("leader max_speed negative", lambda d: d["leader"].update(max_speed=-2.0),
+     ["leader", "max_speed", "> 0"]),
+    ("seed negative", lambda d: d.update(seed=-1), ["seed", ">= 0"]),
+    ("too many followers", lambda d: d["team"][0].update(count=20_000), ["20000 followers"]),
+]
+
+
+@pytest.mark.parametrize(("edit", "needles"), [(e, n) for _, e, n in NON_FINITE],
+                         ids=[case for case, _, _ in NON_FINITE])
+def test_non_finite_and_out_of_range_values_are_rejected(tmp_path, edit, needles):
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(_mutate(edit)))
+    with pytest.raises(ConfigError) as caught:
+        auv_marl.load_scenario(path)
+    message = str(caught.value)
+    assert str(path) in message and all(n in message for n in needles), message
+
+
+@pytest.mark.parametrize(("content", "needle"), [
+    (b"name: a\nname: b\n", "duplicate key 'name' (line 2)"),
+    (b"name: [unclosed\n", "invalid YAML"),
+    (b"name: x\n\tdt: 0.1\n", "invalid YAML"),
+    (b"name: !!python/object/apply:os.system ['true']\n", "invalid YAML"),
+    (b"name: caf\xe9\n", "not UTF-8"),
+    (b"a: &a [1, 1, 1, 1, 1, 1, 1, 1, 1, 1]\nb: &b [*a, *a, *a, *a, *a, *a, *a, *a, *a, *a]\n"
+     b"c: &c [*b, *b, *b, *b, *b, *b, *b, *b, *b, *b]\nd: &d [*c, *c, *c, *c, *c, *c, *c, *c]\n"
+     b"e: &e [*d, *d, *d, *d, *d, *d, *d, *d, *d, *d]\nf: [*e, *e, *e, *e, *e, *e, *e, *e]\n",
+     "expands to more than"),
+], ids=["duplicate-key", "syntax", "tab", "python-tag", "latin-1", "alias-bomb"])
+def test_unreadable_yaml_is_a_config_error_naming_the_file(tmp_path, content, needle):
+    path = tmp_path / "broken.yaml"
+    path.write_bytes(content)
+    with pytest.raises(ConfigError) as caught:
+        auv_marl.load_scenario(path)
+    assert str(path) in str(caught.value) and needle in str(caught.value), caught.value
+
+
+def test_directory_and_non_string_names_are_config_errors(tmp_path):
+    folder = tmp_path / "looks_like.yaml"
+    folder.mkdir()
+    with pytest.raises(ConfigError, match="is a directory"):
+        auv_marl.load_scenario(folder)
+    with pytest.raises(ConfigError, match="expected a bundled name, a .yaml path or a Scenario"):
+        auv_marl.load_scenario(42)
+
+
+def test_numpy_integers_are_accepted_where_ints_are_expected():
+    import numpy as np
+
+    assert auv_marl.load_scenario("training_small", n_followers=np.int64(4)).n_followers == 4
+    assert auv_marl.load_scenario("training_small", max_steps=np.int32(7)).max_steps == 7

@@ -24,9 +24,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
-
-from auv_marl.config import ConfigError, from_mapping
+from auv_marl.config import ConfigError, from_mapping, load_yaml
 
 
 @dataclass(frozen=True)
@@ -114,8 +112,7 @@ def load_train_config(path: str | Path, **overrides: Any) -> TrainConfig:
         if not bundled.exists():
             raise ConfigError(f"train config {str(path)!r}: no such file or bundled config")
         candidate = bundled
-    with open(candidate, encoding="utf-8") as handle:
-        data = yaml.safe_load(handle) or {}
+    data = load_yaml(candidate) or {}
     try:
         config = from_mapping(TrainConfig, data, "")
         return dataclasses.replace(config, **overrides) if overrides else config
