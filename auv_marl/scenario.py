@@ -93,7 +93,7 @@ class VehicleGroupSpec:
 class LeaderSpec:
     """The formation leader: a virtual point on the reference, or a scripted kinematic AUV.
 
-    A ``vehicle`` leader is a kinematic AUV (SPEC §1) starting at ``initial_pose``
+    A ``vehicle`` leader is a kinematic AUV ([EMPC]) starting at ``initial_pose``
     ``[x, y, z, ψ]`` and steered onto the reference by a saturated proportional law with
     feed-forward (speed bound ``max_speed`` per axis, yaw-rate bound ``max_yaw_rate``).
     """
@@ -152,7 +152,7 @@ class CommSpec:
 class SensingSpec:
     """Onboard sensing and observation scaling."""
 
-    range: float = 30.0  # [m] obstacle sensing range (SPEC §1: only obstacles within h count)
+    range: float = 30.0  # [m] obstacle sensing range ([EMPC]: only obstacles within h count)
     k_obstacles: int = 3  # obstacle slots in the observation
     position_scale: float = 10.0  # [m] divides positions in the observation
     velocity_scale: float = 2.0  # [m/s] divides velocities in the observation
@@ -207,7 +207,7 @@ class Scenario:
     dt: float = 0.1  # [s] env step
     max_steps: int = 500
     description: str = ""
-    paper: str = ""  # SPEC section reproduced, e.g. "EMPC (SPEC §1), scenario A"
+    paper: str = ""  # work reproduced (docs/references.md), e.g. "[EMPC] scenario A"
     seed: int = 0  # default seed for the CLI
     integrator: IntegratorSpec = IntegratorSpec()
     obstacles: tuple[dict, ...] = ()

@@ -1,4 +1,4 @@
-"""Median and p95 per-agent CBF-QP solve time (SPEC §5 filter) on scenario B.
+"""Median and p95 per-agent CBF-QP solve time ([LYAP-OPT] filter) on scenario B.
 
 Runs the CLF–CBF filter around two nominals on scenario B (seed 0, 400 steps, 2 followers:
 800 per-agent QPs per run) and times every per-agent QP (the list-based solver of

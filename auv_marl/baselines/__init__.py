@@ -8,18 +8,18 @@ policy                    what                                                  
 ========================  ============================================================  =======
 zero, random              no input / uniform random actions                             –
 formation_pd              per-model formation-keeping law (built-in base controller)    –
-empc, mpc                 event-triggered / time-triggered distributed MPC (CasADi)     SPEC §1
-backstepping,             kinematic backstepping (k_xy = 3, k_z = k_φ = 6)              SPEC §1
+empc, mpc                 event-triggered / time-triggered distributed MPC (CasADi)     [EMPC]
+backstepping,             kinematic backstepping (k_xy = 3, k_z = k_φ = 6)              [EMPC]
 backstepping_saturated
 triggered                 any base policy + scripted broadcast trigger                  –
-lmi_consensus             delayed dual-topology consensus with S_U (eq. 18)             SPEC §2
-pt_adrc, adrc, fixed_time predefined-time ADRC formation control and comparators        SPEC §3
-drpsc, drpsc_memoryless,  predefined-time sliding mode + METM, comparators              SPEC §4
+lmi_consensus             delayed dual-topology consensus with S_U (eq. 18)             [LMI]
+pt_adrc, adrc, fixed_time predefined-time ADRC formation control and comparators        [PT-ADRC]
+drpsc, drpsc_memoryless,  predefined-time sliding mode + METM, comparators              [DRPSC]
 ftsmc, smc
-clf_cbf                   CLF–CBF QP safety filter around any nominal policy            SPEC §5
+clf_cbf                   CLF–CBF QP safety filter around any nominal policy            [LYAP-OPT]
 go_to_goal                straight-line rendezvous (an unsafe nominal for the filter)   –
-lyapunov_backstepping     backstepping tracking for the underactuated 5-DOF AUV         SPEC §5
-coop_path_following       γ-coordination with event-triggered communication             SPEC §5
+lyapunov_backstepping     backstepping tracking for the underactuated 5-DOF AUV         [LYAP-OPT]
+coop_path_following       γ-coordination with event-triggered communication             [LYAP-OPT]
 ========================  ============================================================  =======
 """
 

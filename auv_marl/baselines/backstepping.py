@@ -1,4 +1,4 @@
-"""Kinematic backstepping formation tracking, unsaturated and saturated (SPEC §1 comparator).
+"""Kinematic backstepping formation tracking, unsaturated and saturated ([EMPC] comparator).
 
 The EMPC paper's comparator (§5.1: k_xy = 3, k_z = k_φ = 6; no formula printed).  For the
 kinematic AUV (eq. 1) the standard backstepping/feedback-linearising law with the Lyapunov
@@ -27,7 +27,7 @@ speeds exceed a = 2 m/s by far ("backstepping violates the speed limits", Figs. 
   sign-keeping saturation they reach it (docs/baselines/backstepping.md).
 
 Both use only the LocalView (leader estimate + δ_i) and have no obstacle or collision
-avoidance (SPEC §1).  They broadcast their state every step.
+avoidance ([EMPC]).  They broadcast their state every step.
 """
 
 from __future__ import annotations
@@ -41,7 +41,7 @@ from auv_marl.baselines.empc import check_kinematic_scenario
 from auv_marl.baselines.policy import action_size, register_policy
 
 PAPER_BOUNDS = np.array([2.0, 2.0, 2.0, 1.0])
-"""[a, a, a, r̄] of SPEC §1 (m/s, m/s, m/s, rad/s): what 'speed-limit violation' refers to."""
+"""[a, a, a, r̄] of [EMPC] (m/s, m/s, m/s, rad/s): what 'speed-limit violation' refers to."""
 SATURATIONS = ("axis", "norm", "literal")
 
 

@@ -1,4 +1,4 @@
-"""Event-triggered MPC (EMPC) and time-triggered MPC for kinematic AUVs (SPEC §1, Algorithm 1).
+"""Event-triggered MPC (EMPC) and time-triggered MPC for kinematic AUVs ([EMPC], Algorithm 1).
 
 Per follower, one :class:`~auv_marl.baselines.empc_ocp.FollowerOCP` (built once at the first
 ``reset``, cached by its structure and shared by the followers and by ``mpc``) is re-solved
@@ -112,7 +112,7 @@ def check_kinematic_scenario(env: Any, who: str) -> None:
     for group in env.spec_core.groups:
         if group.model.name != "kinematic_auv":
             raise ValueError(
-                f"{who}: needs kinematic_auv followers (SPEC §1 eq. 1); group "
+                f"{who}: needs kinematic_auv followers ([EMPC] eq. 1); group "
                 f"{group.agent_names[0]!r} is {group.model.name!r}"
             )
     env.spec_core.channels[0].graph.require_spanning_tree(
@@ -121,7 +121,7 @@ def check_kinematic_scenario(env: Any, who: str) -> None:
 
 @register_policy("empc")
 class EMPCPolicy:
-    """EMPC of SPEC §1 (module docstring); ``trigger_period`` set → time-triggered MPC.
+    """EMPC of [EMPC] (module docstring); ``trigger_period`` set → time-triggered MPC.
 
     Args:
         horizon_steps: N (T = N · T_p with T_p = the env's dt; paper: T = 2 s, N = 20).
@@ -477,7 +477,7 @@ class EMPCPolicy:
 
 @register_policy("mpc")
 class MPCPolicy(EMPCPolicy):
-    """Time-triggered MPC: the same OCP re-solved at every sample (SPEC §1 comparator)."""
+    """Time-triggered MPC: the same OCP re-solved at every sample ([EMPC] comparator)."""
 
     name = "mpc"
 

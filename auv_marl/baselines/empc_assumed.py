@@ -1,6 +1,6 @@
 """Assumed trajectories, the terminal controller and the compatibility radius of EMPC.
 
-SPEC §1 eq. (9), (30)–(34).  The terminal controller is written once against an array
+[EMPC] eq. (9), (30)–(34).  The terminal controller is written once against an array
 namespace (numpy for the applied control, ``casadi_ns.CASADI_NS`` inside
 :class:`TerminalRollout`, whose closed-loop RK4 rollout on the plant's own model function is
 one CasADi function: a Python loop of N numpy RK4 steps cost ~1–3 ms per rollout, measured in

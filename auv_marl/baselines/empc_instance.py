@@ -1,7 +1,7 @@
 """One EMPC follower's OCP instance: reference, neighbours, their parameters, warm start.
 
 What a follower knows and plans with at one step, as pure numpy helpers of
-``empc.EMPCPolicy``: SPEC §1 eq. 3 (reference), eq. 24/39 (collision margins), eq. 30–31
+``empc.EMPCPolicy``: [EMPC] eq. 3 (reference), eq. 24/39 (collision margins), eq. 30–31
 (φ_ij) and the shifted warm start of Algorithm 1.  The parameter layout is
 ``empc_ocp.OCPLayout``.
 """

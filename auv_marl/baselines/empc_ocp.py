@@ -1,4 +1,4 @@
-"""The per-follower EMPC optimal-control problem (SPEC §1 eq. 14–25, 30–41), built once.
+"""The per-follower EMPC optimal-control problem ([EMPC] eq. 14–25, 30–41), built once.
 
 Stage-ordered multiple shooting (N intervals of length T_p = T/N), laid out for fatrop's
 Riccati-based interior-point method (and equally usable by IPOPT):

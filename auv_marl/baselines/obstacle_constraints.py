@@ -1,4 +1,4 @@
-"""Smooth obstacle-avoidance constraints for the EMPC OCP (SPEC §1 eq. 40–41, 7).
+"""Smooth obstacle-avoidance constraints for the EMPC OCP ([EMPC] eq. 40–41, 7).
 
 The paper writes C₃ = R_o − ‖p_i − p_o‖ ≤ 0 (eq. 41), i.e. a point obstacle.  For the extended
 obstacles of Table 2 we keep the *safe distance* R_o from the obstacle's surface and write one
@@ -163,7 +163,7 @@ def one_step_deviation(limits: np.ndarray, c0: float, dt: float) -> float:
 
 
 def slots_for(field: Any) -> ObstacleSlots:
-    """Slot counts covering every obstacle of an ``ObstacleField`` (the map is known, SPEC §1)."""
+    """Slot counts covering every obstacle of an ``ObstacleField`` (the map is known, [EMPC])."""
     return ObstacleSlots(spheres=len(field.sphere_radii), cylinders=len(field.cylinder_radii),
                          boxes=len(field.box_centers))
 

@@ -1,6 +1,6 @@
 """A small dense dual active-set QP solver (Goldfarb–Idnani) for weighted projections.
 
-The CLF–CBF safety filter (``cbf.py``, SPEC §5) solves, per agent and per step,
+The CLF–CBF safety filter (``cbf.py``, [LYAP-OPT]) solves, per agent and per step,
 
     min_x ½ (x − x₀)ᵀ W (x − x₀)   s.t.   A x ≥ b,   lower ≤ x ≤ upper,              (QP)
 

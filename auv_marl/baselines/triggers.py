@@ -1,4 +1,4 @@
-"""Reusable event-trigger rules (SPEC §1 eq. 27–29), for any base controller and trigger mode.
+"""Reusable event-trigger rules ([EMPC] eq. 27–29), for any base controller and trigger mode.
 
 A base controller declares its *event* (broadcast my state, re-solve and broadcast my plan,
 transmit my command); a trigger rule decides, once per step and per agent, whether the event
@@ -100,7 +100,7 @@ def rho(tau: float, c0: float, a: float) -> float:
 
 
 class DeviationTrigger(_Rule):
-    """EMPC prediction-deviation trigger, SPEC §1 eq. (27)–(29).
+    """EMPC prediction-deviation trigger, [EMPC] eq. (27)–(29).
 
     Args:
         c0: C₀, disturbance bound ‖C(t)‖ ≤ C₀ [m/s].

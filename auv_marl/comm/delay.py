@@ -114,7 +114,7 @@ class FixedDelay:
 
 @dataclass(frozen=True)
 class TimeVaryingDelay:
-    """Deterministic periodic delay, the same on every link (SPEC §2, LMI simulation).
+    """Deterministic periodic delay, the same on every link ([LMI], LMI simulation).
 
     ``d(t) = max(0, floor(offset + amplitude * cos(angular_frequency * t + phase)))`` for
     ``t >= start_time`` and ``0`` before, where ``t`` [s] is the *send* time

@@ -8,7 +8,7 @@ A :class:`Graph` stores the follower-to-follower adjacency ``a_ij`` (row ``i`` =
 column ``j`` = sender, both *follower* indices ``0..N-1``, i.e. node ``i+1`` and node ``j+1``)
 and the leader pinning gains ``b_i`` (follower ``i`` hears the leader iff ``b_i > 0``). This is
 the usual algebraic-graph-theory pair ``(L, B)`` with ``L = D - A`` the in-degree Laplacian and
-``B = diag(b)`` the pinning matrix (SPEC §2: ``L_p``, ``L_p0``; SPEC §3: eq. (10)).
+``B = diag(b)`` the pinning matrix ([LMI]: ``L_p``, ``L_p0``; [PT-ADRC]: eq. (10)).
 
 Graphs are immutable, validated on construction and hashable by value, so a :class:`Graph`
 (and a :class:`~auv_marl.comm.network.ChannelSpec` holding one) can be a static argument of
@@ -109,7 +109,7 @@ class Graph:
         Args:
             laplacian: ``(N, N)`` array; off-diagonal ``L_ij = -a_ij <= 0``, rows sum to 0.
             leader_pinning: ``(N,)`` gains ``b_i`` or the ``(N, N)`` diagonal matrix
-                ``B = diag(b)`` (as printed in papers, e.g. SPEC §2 ``L_p0``).
+                ``B = diag(b)`` (as printed in papers, e.g. [LMI] ``L_p0``).
 
         Returns:
             The graph with ``a_ij = -L_ij`` (``i != j``) and ``b = leader_pinning``.
@@ -276,7 +276,7 @@ class Graph:
 
         Equivalent to the augmented graph (leader + followers) containing a directed spanning
         tree rooted at the leader, i.e. ``L + B`` being nonsingular (M-matrix) — the standard
-        assumption of leader-follower consensus (SPEC §2 LMI, §4 DRPSC Assumption 1).
+        assumption of leader-follower consensus ([LMI] LMI, §4 DRPSC Assumption 1).
         """
         return not self.unreachable_followers()
 

@@ -1,7 +1,7 @@
 """A network of several channels sharing the same nodes (e.g. position and velocity).
 
-SPEC §2 (LMI) uses two independent topologies ``G_p`` and ``G_v`` with their own delays;
-DRPSC (SPEC §4) counts transmissions per channel. A :class:`NetworkSpec` is a tuple of
+[LMI] (LMI) uses two independent topologies ``G_p`` and ``G_v`` with their own delays;
+DRPSC ([DRPSC]) counts transmissions per channel. A :class:`NetworkSpec` is a tuple of
 :class:`~auv_marl.comm.network.ChannelSpec` with distinct names over the same node set; the
 network state is a ``dict`` name -> :class:`~auv_marl.comm.network.ChannelState` (a JAX
 pytree), and :func:`network_step` steps every channel with its own transmit pattern,

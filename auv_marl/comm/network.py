@@ -14,7 +14,7 @@ a) **Send.** Every node ``j`` with ``transmit[j]`` broadcasts ``payloads[j]`` on
    ``i <- j`` of the graph (``receive[i, j]``). Each copy gets a delay ``d_ij`` (steps, from
    the delay model evaluated at the send time) and is *lost* if the loss model says so, or the
    distance exceeds ``range_limit``, or ``d_ij > max_age_steps`` (a message that old counts as
-   lost: the "unbounded delays capped at M-bar" of SPEC §2). Surviving copies enter the
+   lost: the "unbounded delays capped at M-bar" of [LMI]). Surviving copies enter the
    in-flight buffer with ``send_step = k`` and ``arrival_step = k + d_ij``.
 b) **Deliver.** Every in-flight message with ``arrival_step <= k`` is delivered and removed;
    so ``d = 0`` is visible right after the sending step, ``d`` steps later otherwise.
@@ -31,7 +31,7 @@ was sent at ``k' <= k - S`` with delay ``<= S - 1``, so it arrived at ``<= k - 1
 delivered and removed by an earlier call. This requires calling :func:`channel_step` once per
 step with consecutive ``step_index`` values (0, 1, 2, ...).
 
-Delays are drawn per message at its send step. The LMI paper (SPEC §2) writes the delay on
+Delays are drawn per message at its send step. The LMI paper ([LMI]) writes the delay on
 the receiver's side, ``u(k)`` uses ``xi(k - tau(k))``; here the receiver at step ``k`` holds
 the newest message ``s`` with ``s + d(s) <= k``, so its age ``k - s`` stays in ``[m, M]``
 whenever every delay does, nothing is lost and the sender transmits every step (the

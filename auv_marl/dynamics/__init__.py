@@ -1,15 +1,15 @@
-"""Pure vehicle models for marine formation control (SPEC §1–§4).
+"""Pure vehicle models for marine formation control ([EMPC]–[DRPSC]).
 
 Every model is a :class:`VehicleModel` in :data:`MODELS` (look one up with :func:`get_model`):
 
 ==========================  =====  =====  =========================================  =========
-name                        state  input  input channels                             SPEC
+name                        state  input  input channels                             work
 ==========================  =====  =====  =========================================  =========
-``kinematic_auv``           4      4      u, v, w [m/s], r [rad/s]                   §1
-``double_integrator_auv``   10     5      pose accelerations [m/s², rad/s²]          §2
-``auv5``                    10     3      τ_u [N], τ_q, τ_r [N·m] (underactuated)    §3, §4
-``auv5_full``               10     5      τ_u, τ_v, τ_w [N], τ_q, τ_r [N·m]          §3, §4
-``usv3``                    6      3      τ_x, τ_y [N], τ_ψ [N·m]                    §4
+``kinematic_auv``           4      4      u, v, w [m/s], r [rad/s]                   EMPC
+``double_integrator_auv``   10     5      pose accelerations [m/s², rad/s²]          LMI
+``auv5``                    10     3      τ_u [N], τ_q, τ_r [N·m] (underactuated)    PT-ADRC, DRPSC
+``auv5_full``               10     5      τ_u, τ_v, τ_w [N], τ_q, τ_r [N·m]          PT-ADRC, DRPSC
+``usv3``                    6      3      τ_x, τ_y [N], τ_ψ [N·m]                    DRPSC
 ==========================  =====  =====  =========================================  =========
 
 Conventions (see :mod:`auv_marl.dynamics.base`): batched over a leading vehicle axis, array

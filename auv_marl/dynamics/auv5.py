@@ -1,21 +1,21 @@
-"""5-DOF AUV without roll (PT-ADRC and DRPSC papers, SPEC §3–§4).
+"""5-DOF AUV without roll (PT-ADRC and DRPSC papers, [PT-ADRC]–[DRPSC]).
 
 State ``[η, ν]`` (n, 10): ``η = [x, y, z, θ, ψ]`` [m, m, m, rad, rad],
 ``ν = [u, v, w, q, r]`` [m/s, m/s, m/s, rad/s, rad/s] relative to the water.
 
-Kinetics (SPEC §3 eq. (1); SPEC §4 eq. (14)–(15)), diagonal M = diag(m11, m22, m33, m55, m66):
+Kinetics ([PT-ADRC] eq. (1); [DRPSC] eq. (14)–(15)), diagonal M = diag(m11, m22, m33, m55, m66):
 
     M ν̇ + C(ν) ν + D(ν) ν + g(η) = τ₅ + δ
     C(ν) ν = [−m22 v r + m33 w q,  m11 u r,  −m11 u q,  −(m33 − m11) u w,  −(m11 − m22) u v]
     D(ν)   = diag(d_lin,i + d_quad,i |ν_i|)
-    g(η)   = [0, 0, 0, restoring_moment · sin θ, 0]       (ρ g ΔGM_L sin θ, SPEC §4)
+    g(η)   = [0, 0, 0, restoring_moment · sin θ, 0]       (ρ g ΔGM_L sin θ, [DRPSC])
 
-This is term by term the DRPSC AUV equations (SPEC §4: u̇ = (τ_u + m₂vr − m₃wq − d₁u + f_u)/m₁,
+This is term by term the DRPSC AUV equations ([DRPSC]: u̇ = (τ_u + m₂vr − m₃wq − d₁u + f_u)/m₁,
 …). C(ν) is the skew-symmetric rigid-body + added-mass Coriolis matrix of a vehicle with a
 diagonal M, so νᵀC(ν)ν = 0 and, with τ = 0, δ = 0, g = 0, d(½νᵀMν)/dt = −νᵀD(ν)ν ≤ 0.
 ``δ`` (n, 5) are generalized body-frame forces/moments [N, N, N, N·m, N·m].
 
-Kinematics (SPEC §4 eq. (14)), J(η) = diag(R_z(ψ) R_y(θ), diag(1, 1/cos θ)):
+Kinematics ([DRPSC] eq. (14)), J(η) = diag(R_z(ψ) R_y(θ), diag(1, 1/cos θ)):
 
     ẋ = u cψ cθ − v sψ + w sθ cψ + V_x
     ẏ = u sψ cθ + v cψ + w sθ sψ + V_y
@@ -31,10 +31,10 @@ D(ν)ν, g) maps onto itself, so the same formulas are exact in our frame with:
 counter-clockwise from +x towards +y. Consequently a vehicle with u > 0 and θ > 0 **dives**
 (ż = −u sin θ < 0, z up), and ``position`` returns z up with no sign change. The restoring
 moment −restoring_moment·sin θ rights the vehicle for either sign of θ. This matches the
-PT-ADRC virtual point z̄ = z − ℓ sin θ (SPEC §3): the nose of a nose-down vehicle is lower.
+PT-ADRC virtual point z̄ = z − ℓ sin θ ([PT-ADRC]): the nose of a nose-down vehicle is lower.
 
 Two registered models share these kinetics: ``"auv5"`` (underactuated, τ = [τ_u, τ_q, τ_r]
-mapped to τ₅ = [τ_u, 0, 0, τ_q, τ_r], SPEC §3–§4) and ``"auv5_full"`` (τ = τ₅). The
+mapped to τ₅ = [τ_u, 0, 0, τ_q, τ_r], [PT-ADRC]–[DRPSC]) and ``"auv5_full"`` (τ = τ₅). The
 kinematics are singular at θ = ±π/2 (ψ̇ = r / cos θ); the controllers keep |θ| well below.
 """
 
@@ -63,7 +63,7 @@ ETA_DIM = 5
 @params_class
 @dataclass(frozen=True)
 class AUV5Params:
-    """Parameters of the 5-DOF AUV; defaults are the WL-2 vehicle (SPEC §3, Table 1).
+    """Parameters of the 5-DOF AUV; defaults are the WL-2 vehicle ([PT-ADRC], Table 1).
 
     Masses include added mass (m11 = m − X_u̇, …, m55 = I_y − M_q̇). Damping coefficients are
     stored as positive magnitudes (d_u = −X_u, d_uu = −X_|u|u, …).
@@ -135,7 +135,7 @@ class AUV5Params:
 
 
 WL2 = AUV5Params()
-"""WL-2 (SPEC §3, Table 1; PT-ADRC)."""
+"""WL-2 ([PT-ADRC], Table 1; PT-ADRC)."""
 
 DRPSC = AUV5Params(
     m11=25.0, m22=17.5, m33=30.0, m55=22.5, m66=15.0,
@@ -143,7 +143,7 @@ DRPSC = AUV5Params(
     d_uu=0.0, d_vv=0.0, d_ww=0.0, d_qq=0.0, d_rr=0.0,
     restoring_moment=5.0, max_force=300.0, max_moment=300.0,
 )  # fmt: skip
-"""DRPSC AUV (SPEC §4, Table 1): linear damping only, ρgΔGM_L = 5, saturation ±300."""
+"""DRPSC AUV ([DRPSC], Table 1): linear damping only, ρgΔGM_L = 5, saturation ±300."""
 
 
 def _nu(state: Any) -> tuple[Any, Any, Any, Any, Any]:
@@ -151,7 +151,7 @@ def _nu(state: Any) -> tuple[Any, Any, Any, Any, Any]:
 
 
 def coriolis(nu: Any, params: AUV5Params, xp: Any) -> Any:
-    """(n, 5) Coriolis–centripetal forces C(ν)ν (SPEC §4, eq. (15)); νᵀC(ν)ν = 0.
+    """(n, 5) Coriolis–centripetal forces C(ν)ν ([DRPSC], eq. (15)); νᵀC(ν)ν = 0.
 
     Args:
         nu: (n, 5) [m/s, m/s, m/s, rad/s, rad/s] ``[u, v, w, q, r]``.
@@ -174,7 +174,7 @@ def coriolis(nu: Any, params: AUV5Params, xp: Any) -> Any:
 
 
 def damping(nu: Any, params: AUV5Params, xp: Any) -> Any:
-    """(n, 5) damping forces D(ν)ν = (d_lin + d_quad |ν|) ν per DOF (SPEC §3, Table 1)."""
+    """(n, 5) damping forces D(ν)ν = (d_lin + d_quad |ν|) ν per DOF ([PT-ADRC], Table 1)."""
     cols = [
         (d_lin + d_quad * xp.abs(nu[:, i])) * nu[:, i]
         for i, (d_lin, d_quad) in enumerate(zip(params.d_lin, params.d_quad, strict=True))
@@ -183,14 +183,14 @@ def damping(nu: Any, params: AUV5Params, xp: Any) -> Any:
 
 
 def restoring(eta: Any, params: AUV5Params, xp: Any) -> Any:
-    """(n, 5) restoring forces g(η) = [0, 0, 0, ρgΔGM_L sin θ, 0] (SPEC §3–§4)."""
+    """(n, 5) restoring forces g(η) = [0, 0, 0, ρgΔGM_L sin θ, 0] ([PT-ADRC]–[DRPSC])."""
     pitch = params.restoring_moment * xp.sin(eta[:, 3])
     zero = xp.zeros_like(pitch)
     return stack_last([zero, zero, zero, pitch, zero], xp)
 
 
 def kinematics(state: Any, current: Any, xp: Any) -> Any:
-    """(n, 5) pose rates η̇ = J(η) ν + [V_c; 0, 0] (SPEC §4 eq. (14); Fossen 2021 ch. 10).
+    """(n, 5) pose rates η̇ = J(η) ν + [V_c; 0, 0] ([DRPSC] eq. (14); Fossen 2021 ch. 10).
 
     Args:
         state: (n, 10) ``[η, ν]``.
@@ -214,7 +214,7 @@ def kinematics(state: Any, current: Any, xp: Any) -> Any:
 
 
 def kinetics(state: Any, tau5: Any, disturbance: Any, params: AUV5Params, xp: Any) -> Any:
-    """(n, 5) ν̇ = M⁻¹(τ₅ + δ − C(ν)ν − D(ν)ν − g(η)) (SPEC §3 eq. (1), SPEC §4 eq. (15)).
+    """(n, 5) ν̇ = M⁻¹(τ₅ + δ − C(ν)ν − D(ν)ν − g(η)) ([PT-ADRC] eq. (1), [DRPSC] eq. (15)).
 
     Args:
         state: (n, 10) ``[η, ν]``.
@@ -248,7 +248,7 @@ def expand_underactuated(tau: Any, xp: Any) -> Any:
 def derivative_underactuated(
     state: Any, tau: Any, disturbance: Any, current: Any, params: AUV5Params, xp: Any
 ) -> Any:
-    """(n, 10) ``[η̇, ν̇]`` of the underactuated model, τ = [τ_u, τ_q, τ_r] (n, 3) (SPEC §3)."""
+    """(n, 10) ``[η̇, ν̇]`` of the underactuated model, τ = [τ_u, τ_q, τ_r] (n, 3) ([PT-ADRC])."""
     return derivative_full(state, expand_underactuated(tau, xp), disturbance, current, params, xp)
 
 
@@ -372,7 +372,7 @@ def _model(
 AUV5 = _model(
     "auv5", ("tau_u", "tau_q", "tau_r"), derivative_underactuated, input_limit_underactuated
 )
-"""Underactuated 5-DOF AUV, input [τ_u, τ_q, τ_r] (SPEC §3–§4)."""
+"""Underactuated 5-DOF AUV, input [τ_u, τ_q, τ_r] ([PT-ADRC]–[DRPSC])."""
 
 AUV5_FULL = _model(
     "auv5_full", ("tau_u", "tau_v", "tau_w", "tau_q", "tau_r"), derivative_full, input_limit_full

@@ -1,23 +1,23 @@
-"""Feedback-linearized 5-DOF AUV as a double integrator per axis (LMI paper, SPEC §2).
+"""Feedback-linearized 5-DOF AUV as a double integrator per axis (LMI paper, [LMI]).
 
 The LMI paper turns the 5-DOF AUV (η = [x, y, z, θ, ψ]) into ς̇₁ = ς₂, ς̇₂ = u by input–output
 linearization (Lie derivatives). State ``ξ = [ξ₁, ξ₂]`` (n, 10)
 ``[x, y, z, θ, ψ, ẋ, ẏ, ż, θ̇, ψ̇]`` [m, m, m, rad, rad, m/s, m/s, m/s, rad/s, rad/s]; input
 ``u`` (n, 5) [m/s², m/s², m/s², rad/s², rad/s²] pose accelerations:
 
-    ξ̇₁ = ξ₂ + [V_c; 0, 0]                    # SPEC §2 (current term: our convention)
+    ξ̇₁ = ξ₂ + [V_c; 0, 0]                    # [LMI] (current term: our convention)
     ξ̇₂ = u + δ
 
 with ``δ`` (n, 5) the generalized disturbance (pose accelerations) and ``V_c`` (n, 3) the
 world-frame water velocity. As in the dynamic models, ``ξ₂`` is the pose rate relative to the
 water; with zero current it is the paper's model exactly. The exact zero-order-hold
-discretization with period T is SPEC §2's ``ξ(k+1) = C ξ(k) + B u(k)``,
+discretization with period T is [LMI]'s ``ξ(k+1) = C ξ(k) + B u(k)``,
 ``C = [[I₅, T I₅], [0, I₅]]``, ``B = [T²/2 I₅; T I₅]`` (:func:`discrete_matrices`,
 :func:`double_integrator_step`). RK4 with the input held constant over a step reproduces it
 exactly (the solution is a quadratic polynomial in t).
 
 ``max_acceleration`` is a box bound used for saturation and action scaling; the paper's
-nonconvex input set (SPEC §2, union of three unit balls centred at 0 and ±[1, 1, 0, 0, 0]) lies
+nonconvex input set ([LMI], union of three unit balls centred at 0 and ±[1, 1, 0, 0, 0]) lies
 inside the default box of 2.5 (its largest component is 2).
 """
 
@@ -59,7 +59,7 @@ class DoubleIntegratorParams:
 
 
 def discrete_matrices(dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """Exact discretization of the double integrator (SPEC §2).
+    """Exact discretization of the double integrator ([LMI]).
 
     Args:
         dt: Sampling period T [s], > 0.
@@ -82,7 +82,7 @@ def discrete_matrices(dt: float) -> tuple[np.ndarray, np.ndarray]:
 
 
 def double_integrator_step(xi: Any, u: Any, dt: float, xp: Any) -> Any:
-    """One exact step ``ξ(k+1) = C ξ(k) + B u(k)`` (SPEC §2), no current or disturbance.
+    """One exact step ``ξ(k+1) = C ξ(k) + B u(k)`` ([LMI]), no current or disturbance.
 
     Args:
         xi: (n, 10) state ``[pose, pose rates]``.
@@ -99,7 +99,7 @@ def double_integrator_step(xi: Any, u: Any, dt: float, xp: Any) -> Any:
 
 
 def derivative(state: Any, tau: Any, disturbance: Any, current: Any, params: Any, xp: Any) -> Any:
-    """State derivative ``ξ̇ = [ξ₂ + [V_c; 0, 0], u + δ]`` (SPEC §2).
+    """State derivative ``ξ̇ = [ξ₂ + [V_c; 0, 0], u + δ]`` ([LMI]).
 
     Args:
         state: (n, 10) ``[x, y, z, θ, ψ, ẋ, ẏ, ż, θ̇, ψ̇]``.

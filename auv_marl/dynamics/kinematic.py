@@ -1,17 +1,17 @@
-"""Kinematic 4-DOF AUV of the EMPC paper (SPEC §1, eq. 1–2).
+"""Kinematic 4-DOF AUV of the EMPC paper ([EMPC], eq. 1–2).
 
 State ``η = [x, y, z, ψ]`` (n, 4) [m, m, m, rad]; input ``τ = [u, v, w, r]`` (n, 4)
 [m/s, m/s, m/s, rad/s]: commanded surge, sway, heave speeds (body frame, heave along world z
 since the model has no pitch) and yaw rate. The velocities are inputs, not states, so
 ``body_velocity`` returns ``τ`` itself.
 
-    ẋ = u cos ψ − v sin ψ + δ_x + V_x        # SPEC §1, eq. (1)
+    ẋ = u cos ψ − v sin ψ + δ_x + V_x        # [EMPC], eq. (1)
     ẏ = u sin ψ + v cos ψ + δ_y + V_y
     ż = w + δ_z + V_z
     ψ̇ = r + δ_ψ
 
-with ``δ`` (n, 4) the world-frame disturbance C(t) of SPEC §1 (bounded, ‖C‖ ≤ C₀) and ``V``
-(n, 3) the world-frame water velocity. Bounds (SPEC §1, eq. 2): |u|, |v|, |w| ≤ a = 2 m/s,
+with ``δ`` (n, 4) the world-frame disturbance C(t) of [EMPC] (bounded, ‖C‖ ≤ C₀) and ``V``
+(n, 3) the world-frame water velocity. Bounds ([EMPC], eq. 2): |u|, |v|, |w| ≤ a = 2 m/s,
 |r| ≤ r̄ = 1 rad/s. z is up (docs/architecture.md), so w > 0 rises. The EMPC paper does not
 fix the sense of its z axis; we take it to be ours, so its reference z = t is a climb.
 """
@@ -38,7 +38,7 @@ from auv_marl.dynamics.base import (
 @params_class
 @dataclass(frozen=True)
 class KinematicAUVParams:
-    """Input bounds of the kinematic AUV (SPEC §1, eq. 2).
+    """Input bounds of the kinematic AUV ([EMPC], eq. 2).
 
     Attributes:
         max_linear_speed: a, bound on |u|, |v|, |w| [m/s].
@@ -55,7 +55,7 @@ class KinematicAUVParams:
 
 
 def derivative(state: Any, tau: Any, disturbance: Any, current: Any, params: Any, xp: Any) -> Any:
-    """State derivative of the kinematic AUV, SPEC §1 eq. (1).
+    """State derivative of the kinematic AUV, [EMPC] eq. (1).
 
     Args:
         state: (n, 4) [m, m, m, rad] pose ``[x, y, z, ψ]``.
@@ -157,7 +157,7 @@ def world_velocity(state: Any, tau: Any, current: Any, xp: Any) -> Any:
 
 
 def input_limit(params: KinematicAUVParams) -> np.ndarray:
-    """(4,) bound ``[a, a, a, r̄]`` [m/s, m/s, m/s, rad/s] (SPEC §1, eq. 2)."""
+    """(4,) bound ``[a, a, a, r̄]`` [m/s, m/s, m/s, rad/s] ([EMPC], eq. 2)."""
     a = params.max_linear_speed
     return stack_limits(a, a, a, params.max_yaw_rate)
 

@@ -1,6 +1,6 @@
 """Multiplicative model uncertainty: per-vehicle random perturbation of physical coefficients.
 
-SPEC §4 (DRPSC) states the model uncertainty as a fraction of each nominal coefficient (10 %
+[DRPSC] (DRPSC) states the model uncertainty as a fraction of each nominal coefficient (10 %
 for the AUV, 20 % for the USV). :func:`perturb_params` draws, independently per vehicle and per
 coefficient, ``c_i = c · (1 + U(−fraction, fraction))`` for every field marked as a physical
 coefficient (``base.coefficient``: masses, inertias, added mass, damping, restoring). Input

@@ -1,13 +1,13 @@
-"""3-DOF surface vessel: CyberShip II (DRPSC paper, SPEC §4 eq. (6)–(9), Tables 2–3).
+"""3-DOF surface vessel: CyberShip II (DRPSC paper, [DRPSC] eq. (6)–(9), Tables 2–3).
 
 State ``[η, ν]`` (n, 6): ``η = [x, y, ψ]`` [m, m, rad] (z = 0 at the surface),
 ``ν = [u, v, r]`` [m/s, m/s, rad/s] relative to the water; fully actuated body-frame input
 ``τ = [τ_x, τ_y, τ_ψ]`` (n, 3) [N, N, N·m].
 
-    η̇ = R(ψ) ν + [V_x, V_y, 0]                    # SPEC §4 eq. (6); Fossen 2021 ch. 10
-    M ν̇ + C(ν) ν + D(ν) ν = τ + δ                  # SPEC §4 eq. (6)
+    η̇ = R(ψ) ν + [V_x, V_y, 0]                    # [DRPSC] eq. (6); Fossen 2021 ch. 10
+    M ν̇ + C(ν) ν + D(ν) ν = τ + δ                  # [DRPSC] eq. (6)
 
-Matrices (SPEC §4 Table 2; Skjetne, Smogeli & Fossen 2004, "A nonlinear ship manoeuvering
+Matrices ([DRPSC] Table 2; Skjetne, Smogeli & Fossen 2004, "A nonlinear ship manoeuvering
 model: identification and adaptive control with experiments for a model ship", Modeling,
 Identification and Control 25(1)):
 
@@ -20,7 +20,7 @@ Identification and Control 25(1)):
     D(ν) ν = [d11 u, d22 v + d23 r, d32 v + d33 r]
 
 Reconstructions: Table 3 lost every minus sign; signs follow the CyberShip II literature
-(SPEC §4), and Y_|r|v printed 8.05 is −0.805. Table 2 writes c13 = −m22 v − m23 r; we use
+([DRPSC]), and Y_|r|v printed 8.05 is −0.805. Table 2 writes c13 = −m22 v − m23 r; we use
 ½(m23 + m32) (Fossen 2021: added-mass Coriolis C_A(ν) with
 ½(Y_ṙ + N_v̇)) so C stays
 skew-symmetric for any parameters; with Y_ṙ = N_v̇ (the preset) both are identical.
@@ -65,7 +65,7 @@ ENVELOPE_MAX_YAW_RATE = 1.5  # [rad/s] |r| bound of the documented envelope
 @params_class
 @dataclass(frozen=True)
 class USV3Params:
-    """CyberShip II parameters (SPEC §4, Table 3), hydrodynamic derivatives with their signs.
+    """CyberShip II parameters ([DRPSC], Table 3), hydrodynamic derivatives with their signs.
 
     Names map to Fossen/SNAME notation: ``X_udot`` = X_u̇, ``X_uu`` = X_|u|u, ``Y_vv`` = Y_|v|v,
     ``Y_rv`` = Y_|r|v, ``Y_vr`` = Y_|v|r, ``Y_rr`` = Y_|r|r, ``N_vv`` = N_|v|v, ``N_rv`` = N_|r|v,
@@ -176,11 +176,11 @@ class USV3Params:
 
 
 CYBERSHIP2 = USV3Params()
-"""CyberShip II (SPEC §4, Tables 2–3), saturation ±300 (SPEC §4)."""
+"""CyberShip II ([DRPSC], Tables 2–3), saturation ±300 ([DRPSC])."""
 
 
 def coriolis(nu: Any, params: USV3Params, xp: Any) -> Any:
-    """(n, 3) C(ν)ν, rigid body + added mass, skew-symmetric (SPEC §4 Table 2; Fossen 2021)."""
+    """(n, 3) C(ν)ν, rigid body + added mass, skew-symmetric ([DRPSC] Table 2; Fossen 2021)."""
     p = params
     u, v, r = nu[:, 0], nu[:, 1], nu[:, 2]
     c13 = -p.m22 * v - 0.5 * (p.m23 + p.m32) * r
@@ -189,7 +189,7 @@ def coriolis(nu: Any, params: USV3Params, xp: Any) -> Any:
 
 
 def damping_matrix_entries(nu: Any, params: USV3Params, xp: Any) -> tuple[Any, ...]:
-    """Return the entries ``(d11, d22, d23, d32, d33)`` of D(ν), each (n,) (SPEC §4 Table 2)."""
+    """Return the entries ``(d11, d22, d23, d32, d33)`` of D(ν), each (n,) ([DRPSC] Table 2)."""
     p = params
     au, av, ar = xp.abs(nu[:, 0]), xp.abs(nu[:, 1]), xp.abs(nu[:, 2])
     u = nu[:, 0]
@@ -209,7 +209,7 @@ def damping(nu: Any, params: USV3Params, xp: Any) -> Any:
 
 
 def kinematics(state: Any, current: Any, xp: Any) -> Any:
-    """(n, 3) η̇ = R(ψ)ν + [V_x, V_y, 0] (SPEC §4, eq. (6)); the vertical current is ignored."""
+    """(n, 3) η̇ = R(ψ)ν + [V_x, V_y, 0] ([DRPSC], eq. (6)); the vertical current is ignored."""
     psi = state[:, 2]
     u, v, r = state[:, 3], state[:, 4], state[:, 5]
     c, s = xp.cos(psi), xp.sin(psi)
@@ -217,7 +217,7 @@ def kinematics(state: Any, current: Any, xp: Any) -> Any:
 
 
 def kinetics(state: Any, tau: Any, disturbance: Any, params: USV3Params, xp: Any) -> Any:
-    """(n, 3) ν̇ = M⁻¹(τ + δ − C(ν)ν − D(ν)ν) (SPEC §4, eq. (6)), M⁻¹ in closed form.
+    """(n, 3) ν̇ = M⁻¹(τ + δ − C(ν)ν − D(ν)ν) ([DRPSC], eq. (6)), M⁻¹ in closed form.
 
     Args:
         state: (n, 6) ``[x, y, ψ, u, v, r]``.

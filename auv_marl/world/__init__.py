@@ -5,7 +5,7 @@ in the world frame with **z up** (docs/architecture.md).  Parameters are frozen,
 dataclasses; ``make_*`` builders turn config mappings into them and reject unknown keys.
 
 Modules:
-    references: ``LineReference``, ``HelixReference`` and the paper presets (SPEC §1–§4).
+    references: ``LineReference``, ``HelixReference`` and the paper presets ([EMPC]–[DRPSC]).
     formations: ``FixedOffsets``, ``LengthAzimuthFormation``, ``RotatingOffsets``.
     obstacles: ``Sphere``, ``VerticalCylinder``, ``Box``, ``ObstacleField`` (exact SDF).
     ocean: ``SinusoidalDisturbance``, ``ConstantCurrent``, ``GaussMarkovCurrent``.

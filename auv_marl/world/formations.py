@@ -12,7 +12,7 @@ Every formation gives world-frame offsets δ_i(t) so that follower i's desired p
 ``t`` [s], ``leader_heading`` ψ_L [rad] and ``leader_yaw_rate`` ψ̇_L [rad/s] are scalars or
 arrays broadcastable to a batch shape ``B`` (``()`` for one instant); they may be JAX
 tracers.  Follower order is the row order given.  The desired heading of a follower is the
-leader's (SPEC §1 eq. 3, φ_d = φ_L); that is the controller's concern, not this module's.
+leader's ([EMPC] eq. 3, φ_d = φ_L); that is the controller's concern, not this module's.
 """
 
 from __future__ import annotations
@@ -161,12 +161,12 @@ class FixedOffsets:
 
 @dataclass(frozen=True, eq=False)
 class LengthAzimuthFormation:
-    """EMPC length–azimuth formation (SPEC §1, eq. 3).
+    """EMPC length–azimuth formation ([EMPC], eq. 3).
 
     δ_i = [−l_i cos(ψ_L + φ_iL), −l_i sin(ψ_L + φ_iL), dz_i];
     δ̇_i = ψ̇_L [l_i sin(ψ_L + φ_iL), −l_i cos(ψ_L + φ_iL), 0].
     The paper's garbled depth line (z_d = z_L − z_i) is read as "leader depth plus a constant
-    depth offset" (SPEC §1), i.e. dz_i, z up.
+    depth offset" ([EMPC]), i.e. dz_i, z up.
 
     Attributes:
         lengths: ``(n,)`` [m] ≥ 0, distance l_iL behind the leader.
@@ -215,7 +215,7 @@ class LengthAzimuthFormation:
 
 @dataclass(frozen=True, eq=False)
 class RotatingOffsets:
-    """PT-ADRC time-varying offsets (SPEC §3, Table 3), world frame.
+    """PT-ADRC time-varying offsets ([PT-ADRC], Table 3), world frame.
 
     δ_i = [a_x,i cos(ωt + φ_i), a_y,i sin(ωt + φ_i), a_z,i];
     δ̇_i = [−a_x,i ω sin(ωt + φ_i), a_y,i ω cos(ωt + φ_i), 0].  The leader heading is ignored.
@@ -273,7 +273,7 @@ class RotatingOffsets:
 
 
 def empc_triangle() -> LengthAzimuthFormation:
-    """EMPC equilateral triangle (SPEC §1, §5.1): l = 4 m, φ_iL = ∓π/6, same depth.
+    """EMPC equilateral triangle ([EMPC], §5.1): l = 4 m, φ_iL = ∓π/6, same depth.
 
     The paper prints one azimuth, π/6; the ±π/6 pair puts both followers 4 m behind the
     leader and 2·4·sin(π/6) = 4 m apart.  Reconstruction: AUV1 gets −π/6 (behind-left of the
@@ -286,7 +286,7 @@ def empc_triangle() -> LengthAzimuthFormation:
 
 
 def pt_adrc_formation() -> RotatingOffsets:
-    """PT-ADRC offsets (SPEC §3, Table 3): δ_i = [±2 cos(t/10), ±2 sin(t/10), ±1].
+    """PT-ADRC offsets ([PT-ADRC], Table 3): δ_i = [±2 cos(t/10), ±2 sin(t/10), ±1].
 
     The table's signs were lost.  Reconstruction from the initial positions (Table 2)
     against the target at t = 0, (−20, 0, depth 2): AUV1 (−22.5, depth 0.5) and AUV2
@@ -302,7 +302,7 @@ def pt_adrc_formation() -> RotatingOffsets:
 
 
 def drpsc_formation() -> FixedOffsets:
-    """DRPSC offsets (SPEC §4, §5): AUV at the leader, four USVs on a 2 m square, world frame.
+    """DRPSC offsets ([DRPSC], §5): AUV at the leader, four USVs on a 2 m square, world frame.
 
     Order = the paper's node order: row 0 the AUV (β_A = 0), rows 1–4 USV1–USV4.  The
     printed β_s,k = [1, 1, 0] lost their signs; from the initial x of the USVs (6.2, 9.4,
@@ -318,7 +318,7 @@ def drpsc_formation() -> FixedOffsets:
 
 
 def lmi_formation() -> FixedOffsets:
-    """LMI offsets Δd_1…Δd_5 (SPEC §2), world frame (the consensus acts on world states).
+    """LMI offsets Δd_1…Δd_5 ([LMI]), world frame (the consensus acts on world states).
 
     Printed magnitudes: (40, 40, 0), (20, 20, 0), (20, 20, 20), (40, 40, 0), (60, 60, 0) with
     every sign lost.  Reconstruction: a V trailing the leader, left arm Δd_2, Δd_1 at

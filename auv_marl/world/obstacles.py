@@ -1,11 +1,11 @@
-"""Static obstacles (SPEC §1: spheres, vertical cylinders, boxes) and batched distance queries.
+"""Static obstacles ([EMPC]: spheres, vertical cylinders, boxes) and batched distance queries.
 
 World frame, z up, metres.  ``ObstacleField`` stores the obstacles grouped by kind as
 stacked numpy arrays and answers, for query points ``(..., 3)`` (typically ``(m, 3)``):
 
 * ``signed_distance`` → ``(..., K)``: exact Euclidean SDF, negative inside;
 * ``signed_distance_and_gradient`` → ``(..., K)``, ``(..., K, 3)`` unit outward normals;
-* ``nearest(points, k, sensing_range)`` → the k closest obstacles within range (SPEC §1
+* ``nearest(points, k, sensing_range)`` → the k closest obstacles within range ([EMPC]
   eq. 7: only obstacles closer than h count), zero-padded with a mask.
 
 Obstacle columns follow the order given.  Kernels and tie-breaking rules: ``_sdf.py``.
@@ -255,7 +255,7 @@ class ObstacleField:
     def nearest(
         self, points: Any, k: int, sensing_range: float = math.inf, xp: Any = np
     ) -> tuple[Any, Any, Any]:
-        """Return the ``k`` nearest obstacles within ``sensing_range`` of each point (SPEC §1, 7).
+        """Return the ``k`` nearest obstacles within ``sensing_range`` of each point ([EMPC], 7).
 
         Obstacles are ranked by signed distance (ascending; ties by obstacle index, stable
         sort); those with ``sd > sensing_range`` are dropped.  Unused slots (fewer than k in
@@ -335,7 +335,7 @@ def _row_index(m: int) -> np.ndarray:
 
 
 def empc_obstacles() -> ObstacleField:
-    """Return the five obstacles of EMPC scenario B (SPEC §1; Wang et al., Table 2).
+    """Return the five obstacles of EMPC scenario B ([EMPC]; Wang et al., Table 2).
 
     Printed rows: spheres (10, 10, 19) D 6 and (20, 23, 25) D 5; cylinders (40, 46, −85)
     D 3 h 85 and (40, 60, −40) D 6 h 85; box (37, 22, −40) L = W = 12.5, h = 45.

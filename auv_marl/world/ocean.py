@@ -1,7 +1,7 @@
-"""Bounded time-varying disturbances and ocean currents (SPEC "What the environment must model").
+"""Bounded time-varying disturbances and ocean currents (the reproduced works, docs/references.md).
 
 * :class:`SinusoidalDisturbance`: deterministic sums of sinusoids per degree of freedom, the
-  form every paper uses (SPEC §1, §3, §4).  Products of sinusoids are rewritten as sums,
+  form every paper uses ([EMPC], §3, §4).  Products of sinusoids are rewritten as sums,
   e.g. 2 sin(0.8t) cos(0.2t) = sin(t) + sin(0.6t) (2 sin A cos B = sin(A+B) + sin(A−B)).
   Values are in the DOF order and units of the vehicle model they drive (body-frame
   generalized forces [N, N·m] for the dynamic models; world-frame velocity [m/s, rad/s] for
@@ -93,11 +93,11 @@ def zero_disturbance(dof: int) -> SinusoidalDisturbance:
 
 
 def pt_adrc_disturbance(scale: float = 1.0) -> SinusoidalDisturbance:
-    """PT-ADRC Δ_i (SPEC §3; Yao et al., §4), 5-DOF body-frame forces/moments [N, N·m].
+    """PT-ADRC Δ_i ([PT-ADRC]; Yao et al., §4), 5-DOF body-frame forces/moments [N, N·m].
 
     Δ = [0.5 sin(t/30), 0.15 sin(t/10), 0.15 cos(t/10), 0.5 cos(t/10), 0.5 sin(t/20)] in
     the model's DOF order (u, v, w, q, r).  Signs are as printed (all +; a lost leading minus
-    cannot be excluded, see SPEC).  cos is written as sin(· + π/2).
+    cannot be excluded).  cos is written as sin(· + π/2).
     """
     return SinusoidalDisturbance(
         amplitude=(0.5, 0.15, 0.15, 0.5, 0.5),
@@ -108,7 +108,7 @@ def pt_adrc_disturbance(scale: float = 1.0) -> SinusoidalDisturbance:
 
 
 def drpsc_usv_disturbance(scale: float = 1.0) -> SinusoidalDisturbance:
-    """DRPSC USV disturbance f_s (SPEC §4; Liu et al., §5), 3-DOF (X [N], Y [N], N [N·m]).
+    """DRPSC USV disturbance f_s ([DRPSC]; Liu et al., §5), 3-DOF (X [N], Y [N], N [N·m]).
 
     f_s = [2 sin(0.1t), 1.5 sin(0.2t), sin(0.05t)].  The paper's 5× "large disturbance"
     case is ``scale=5``.
@@ -119,10 +119,10 @@ def drpsc_usv_disturbance(scale: float = 1.0) -> SinusoidalDisturbance:
 
 
 def drpsc_auv_disturbance(scale: float = 1.0, pitch_yaw: bool = False) -> SinusoidalDisturbance:
-    """DRPSC AUV disturbance (SPEC §4), 5-DOF (u, v, w [N]; q, r [N·m]).
+    """DRPSC AUV disturbance ([DRPSC]), 5-DOF (u, v, w [N]; q, r [N·m]).
 
     f_u = 2 sin(0.8t) cos(0.2t) = sin(t) + sin(0.6t) (product-to-sum), f_v = f_w =
-    0.04 cos(0.1t) = 0.04 sin(0.1t + π/2), f_q = f_r = 0 (SPEC §4's reading).  §5.1 prints
+    0.04 cos(0.1t) = 0.04 sin(0.1t + π/2), f_q = f_r = 0 ([DRPSC]'s reading).  §5.1 prints
     the first term as f_ƛ,A, and the paper's ƛ stands for u, q and r; ``pitch_yaw=True`` is
     that literal reading, f_q = f_r = f_u [N·m] (measured in docs/baselines/drpsc.md: it
     takes every controller's τ_q, τ_r far above the paper's Table 5).  ``scale=5`` is the
@@ -141,7 +141,7 @@ def drpsc_auv_disturbance(scale: float = 1.0, pitch_yaw: bool = False) -> Sinuso
 
 
 def empc_disturbance(c0: float, scale: float = 1.0) -> SinusoidalDisturbance:
-    """Return a bounded EMPC disturbance C(t) with ‖C(t)‖ ≤ c0 for all t (SPEC §1, eq. 2).
+    """Return a bounded EMPC disturbance C(t) with ‖C(t)‖ ≤ c0 for all t ([EMPC], eq. 2).
 
     The paper only assumes ‖C(t)‖ ≤ C₀; this is our choice of a smooth signal that uses most
     of that budget.  C is added to η̇ = [ẋ, ẏ, ż, φ̇] (world frame, [m/s, m/s, m/s, rad/s]):

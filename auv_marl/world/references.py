@@ -1,4 +1,4 @@
-"""Leader reference trajectories (virtual leaders of SPEC §1–§4).
+"""Leader reference trajectories (virtual leaders of [EMPC]–[DRPSC]).
 
 Frame: world, x east/forward, y north/left, **z up** (depth d = −z); heading ψ from +x towards
 +y (docs/architecture.md).  Every reference is a frozen dataclass with one pure method,
@@ -124,7 +124,7 @@ class HelixReference:
         ``"tangent"``: ψ = atan2(ẏ, ẋ) (the horizontal course), with the analytic yaw rate
         ψ̇ = (ẋÿ − ẏẍ)/(ẋ² + ẏ²) = r_x r_y ω / (r_x² sin² + r_y² cos²); requires ω ≠ 0 and
         ``heading0 = heading_rate = 0``.
-        ``"linear"``: ψ = heading0 + heading_rate · t (e.g. DRPSC's printed 0.001 t, SPEC §4).
+        ``"linear"``: ψ = heading0 + heading_rate · t (e.g. DRPSC's printed 0.001 t, [DRPSC]).
 
     Attributes:
         center: ``(3,)`` [m], centre of the ellipse at t = 0.
@@ -222,7 +222,7 @@ def circle_reference(
 
 
 def empc_reference() -> LineReference:
-    """EMPC scenario A leader path (SPEC §1; Wang et al., §5.1): x = y = z = t, φ = π/4.
+    """EMPC scenario A leader path ([EMPC]; Wang et al., §5.1): x = y = z = t, φ = π/4.
 
     Printed: x_d = y_d = z_d = t, φ_d = π/4, u_d = √2 m/s, v_d = 0, w_d = 1 m/s, r_d = 0,
     target (20, 20, 20) (reached at t = 20 s).  The paper's kinematics (eq. 1) has ż = w
@@ -233,7 +233,7 @@ def empc_reference() -> LineReference:
 
 
 def lmi_spiral() -> HelixReference:
-    """LMI leader spiral (SPEC §2; Yue et al., §4): x = 50 cos(0.002πt), y = 60 sin(0.002πt).
+    """LMI leader spiral ([LMI]; Yue et al., §4): x = 50 cos(0.002πt), y = 60 sin(0.002πt).
 
     Vertical: z = 0.06 t, taken literally as z up (a rising spiral; the paper's
     max_j z_j = 43.07 is the largest initial error norm of Definition 2, not a depth).
@@ -251,12 +251,12 @@ def lmi_spiral() -> HelixReference:
 
 
 def pt_adrc_spiral_dive() -> HelixReference:
-    """PT-ADRC target (SPEC §3; Yao et al., §4): x = 7 cos(0.1t) − 27, y = 7 sin(0.1t), dive.
+    """PT-ADRC target ([PT-ADRC]; Yao et al., §4): x = 7 cos(0.1t) − 27, y = 7 sin(0.1t), dive.
 
     The conversion printed ``x0 = 7 cos 0.1t 27``, ``z0 = 0.1 t 2`` (operators lost).  The
     mission is a *spiral dive* ("maneuver in a spiral to dive down"), and the initial
     depths 0.5, 3.2, 0.3, 2.8 m straddle 2 m by the ±1 m offsets, so the target's depth is
-    d(t) = 0.1 t + 2 (SPEC's reconstruction, depth positive down).  In our z-up frame:
+    d(t) = 0.1 t + 2 (our reconstruction, depth positive down).  In our z-up frame:
     **z(t) = −0.1 t − 2**.  This also agrees with one plausible reading of the garbled
     output-constraint bounds, z ∈ [−17 − 2 sin(0.02t), 2 + 2 sin(0.02t)] (satisfied by the
     ±1 m offsets for the first ~140 s), whereas a rising target would leave that band
@@ -273,7 +273,7 @@ def pt_adrc_spiral_dive() -> HelixReference:
 
 
 def drpsc_circle(z0: float = -10.0, climb_rate: float = -0.1) -> HelixReference:
-    """DRPSC virtual leader (SPEC §4; Liu et al., §5): [8 cos(0.02t), 8 sin(0.02t), z_L, 0.001 t].
+    """DRPSC virtual leader ([DRPSC]; Liu et al., §5): [8 cos(0.02t), 8 sin(0.02t), z_L, 0.001 t].
 
     Printed ``z_L = 0.1 t 10`` with the operator (and the signs of z_A(0) = 10 and of the
     observer's ẑ_L(0) = 9.5) uncertain.  We keep the physically consistent reading: the AUV

@@ -1,4 +1,4 @@
-"""Trigger rules (SPEC §1 eq. 27–29): first step fires, σ ≤ inter-event ≤ T, thresholds."""
+"""Trigger rules ([EMPC] eq. 27–29): first step fires, σ ≤ inter-event ≤ T, thresholds."""
 
 import numpy as np
 import pytest

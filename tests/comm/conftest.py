@@ -4,7 +4,7 @@ import pytest
 
 @pytest.fixture
 def lmi_laplacians():
-    """SPEC §2 (LMI paper, Fig. 5) Laplacians and pinning matrices, rows = followers 1..5."""
+    """[LMI] (LMI paper, Fig. 5) Laplacians and pinning matrices, rows = followers 1..5."""
     l_p = np.array(
         [
             [0, 0, 0, 0, 0],

@@ -257,7 +257,7 @@ def test_same_seed_same_sequence():
 
 
 def test_two_channel_network_spec_lmi(lmi_laplacians):
-    """SPEC §2: separate position/velocity topologies with their own time-varying delays."""
+    """[LMI]: separate position/velocity topologies with their own time-varying delays."""
     lap = lmi_laplacians
     tau_p = TimeVaryingDelay(1.0, 1.0, math.pi / 2, start_time=4.0)
     tau_v = TimeVaryingDelay(1.0, 1.0, math.pi / 2, -math.pi / 2, start_time=4.0)

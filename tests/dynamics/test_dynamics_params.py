@@ -79,7 +79,7 @@ def test_presets_match_spec_tables():
     ship = USV3.default_params("cybership2")
     assert ship.m11 == pytest.approx(25.8) and ship.m22 == pytest.approx(33.8)
     assert ship.m23 == pytest.approx(23.8 * 0.046) and ship.m33 == pytest.approx(2.76)
-    assert ship.Y_rv == -0.805  # the table's "8.05" (SPEC §4)
+    assert ship.Y_rv == -0.805  # the table's "8.05" ([DRPSC])
     assert MODELS["kinematic_auv"].default_params() == KinematicAUVParams(2.0, 1.0)
 
 

@@ -34,9 +34,8 @@ def test_ray_engine_without_ray_names_the_extra(monkeypatch, capsys):
     from auv_marl.cli import main
 
     monkeypatch.setitem(sys.modules, "ray", None)  # import ray → ImportError
-    with pytest.raises(SystemExit):
-        main(["evaluate", "training_small", "--policies", "always", "--episodes", "2",
-              "--engine", "ray"])
+    assert main(["evaluate", "training_small", "--policies", "always", "--episodes", "2",
+                 "--engine", "ray"]) == 2
     assert "auv_marl[distributed]" in capsys.readouterr().err
     with pytest.raises(ValueError, match="engine"):
         evaluate("training_small", ["always"], episodes=2, engine="dask")

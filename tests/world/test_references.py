@@ -71,7 +71,7 @@ def test_empc_preset_values():
     s = empc_reference().sample(3.0)
     np.testing.assert_allclose(s.position, (3.0, 3.0, 3.0))
     np.testing.assert_allclose(s.heading, math.pi / 4)
-    # u_d = sqrt(2) along the heading, w_d = 1 (SPEC §1).
+    # u_d = sqrt(2) along the heading, w_d = 1 ([EMPC]).
     np.testing.assert_allclose(np.hypot(*s.velocity[:2]), math.sqrt(2))
     np.testing.assert_allclose(s.velocity[2], 1.0)
     np.testing.assert_allclose(empc_reference().sample(20.0).position, (20.0, 20.0, 20.0))

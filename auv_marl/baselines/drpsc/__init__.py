@@ -1,4 +1,4 @@
-"""DRPSC (SPEC §4; Liu et al., JMSE 2025, 13, 1428) and its FTSMC / SMC comparators.
+"""DRPSC ([DRPSC]; Liu et al., JMSE 2025, 13, 1428) and its FTSMC / SMC comparators.
 
 Importing this package registers the policies ``"drpsc"`` (PTSO + predefined-time sliding
 mode + PTADS + H∞ + METM), ``"drpsc_memoryless"`` (the same with the memoryless relative

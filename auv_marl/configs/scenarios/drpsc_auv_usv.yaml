@@ -1,8 +1,8 @@
-# DRPSC (SPEC §4): heterogeneous team, one underactuated AUV (DRPSC parameters) under the
+# DRPSC ([DRPSC]): heterogeneous team, one underactuated AUV (DRPSC parameters) under the
 # virtual leader and four CyberShip II USVs in a square around it; model uncertainty 10 % /
 # 20 %, the paper's disturbances, saturation +-300.
 name: drpsc_auv_usv
-paper: "DRPSC (SPEC §4), Liu et al., JMSE 2025, 13, 1428"
+paper: "DRPSC ([DRPSC]), Liu et al., JMSE 2025, 13, 1428"
 description: >
   Virtual leader [8 cos(0.02 t), 8 sin(0.02 t), z_L(t), heading 0.001 t]; 350 s at 0.01 s.
   Topology (Fig. 3 is not recoverable from the text): the leader pins the AUV (node 1) and

@@ -1,7 +1,7 @@
-# EMPC (SPEC §1), scenario A: three kinematic AUVs, leader AUV0 + followers AUV1-2 in an
+# EMPC ([EMPC]), scenario A: three kinematic AUVs, leader AUV0 + followers AUV1-2 in an
 # equilateral triangle of side 4 m behind the leader, no obstacles.
 name: empc_obstacle_free
-paper: "EMPC (SPEC §1) scenario A, Wang et al., JMSE"
+paper: "EMPC ([EMPC]) scenario A, Wang et al., JMSE"
 description: >
   Leader AUV0 steered onto x = y = z = t, heading pi/4 (target (20, 20, 20) at t = 20 s);
   followers keep length l = 4 m and azimuths +-30 deg (eq. 3). Sampling Tp = 0.1 s,
@@ -12,7 +12,7 @@ seed: 0
 leader:
   kind: vehicle
   reference: {type: empc}
-  # eta0 is partly garbled in the source ("[-2, -5, 2, 0]" reconstructed, SPEC §1)
+  # eta0 is partly garbled in the source ("[-2, -5, 2, 0]" reconstructed, [EMPC])
   initial_pose: [-2.0, -5.0, 2.0, 0.0]
   gain: 1.0
   max_speed: 2.0

@@ -1,6 +1,6 @@
-# EMPC (SPEC §1), scenario B: the same three kinematic AUVs among the obstacles of Table 2.
+# EMPC ([EMPC]), scenario B: the same three kinematic AUVs among the obstacles of Table 2.
 name: empc_obstacles
-paper: "EMPC (SPEC §1) scenario B, Wang et al., JMSE"
+paper: "EMPC ([EMPC]) scenario B, Wang et al., JMSE"
 description: >
   Initial poses eta0 = [1, 1, 5, 0], eta1 = [1, 10, -7, 0], eta2 = [1, -7, -2, 0]; obstacles:
   spheres (10,10,19) D 6 and (20,23,25) D 5, vertical cylinders (40,46,-85) D 3 h 85 and
