@@ -28,9 +28,16 @@ class _SB3Trigger:
     """P(transmit) from an SB3 PPO model file."""
 
     def __init__(self, path: Path) -> None:
+        import zipfile
+
         from stable_baselines3 import PPO
 
-        self.model = PPO.load(path, device="cpu")
+        try:
+            self.model = PPO.load(path, device="cpu")
+        except (AssertionError, KeyError, ValueError, RuntimeError, EOFError,
+                zipfile.BadZipFile) as error:
+            raise ValueError(f"learned trigger {str(path)!r}: not a stable-baselines3 PPO "
+                             f"model ({type(error).__name__}: {error})") from error
         self.observation_shape = self.model.observation_space.shape
         self.action_space = self.model.action_space
 
@@ -50,9 +57,6 @@ class _RLlibTrigger:
         from auv_marl.training.ray_cluster import require
         from auv_marl.training.rllib_engine import SHARED_POLICY
 
-        require("ray.rllib")
-        from ray.rllib.core.rl_module.rl_module import RLModule
-
         module_dir = path
         if (path / RLLIB_MODULE_DIR / SHARED_POLICY).is_dir():
             module_dir = path / RLLIB_MODULE_DIR / SHARED_POLICY
@@ -61,6 +65,9 @@ class _RLlibTrigger:
                 f"learned trigger: {str(path)!r} is neither an RLlib algorithm checkpoint "
                 f"(no {RLLIB_MODULE_DIR / SHARED_POLICY}) nor an RLModule directory "
                 "(no module_state.pkl)")
+        require("ray.rllib")  # only once the directory is an RLlib checkpoint
+        from ray.rllib.core.rl_module.rl_module import RLModule
+
         self.module = RLModule.from_checkpoint(str(module_dir))
         self.observation_shape = self.module.observation_space.shape
         self.action_space = self.module.action_space
