@@ -91,6 +91,10 @@ def group_messages(spec: CoreSpec, state: CoreState, xp) -> Any:
         eta_dot = model.derivative(x, applied, zero_dist, current, group.params_nominal, xp)
         # One gather from [x, ẋ, 0]: the zero column stands for components the model lacks.
         index = _message_index(group.pose5_index, x.shape[-1], eta_dot.shape[-1])
+        if xp is not np:
+            # A fresh int32 copy: JAX keeps the array it made from a numpy constant, and one
+            # made under ``jax.enable_x64`` (int64) breaks later float32 traces.
+            index = np.array(index, dtype=np.int32)
         zero = xp.zeros((group.count, 1), dtype=x.dtype)
         rows.append(xp.concatenate([x, eta_dot, zero], axis=-1)[:, index])
     return xp.concatenate(rows, axis=0)

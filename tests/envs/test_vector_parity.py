@@ -163,3 +163,20 @@ def test_batched_trigger_actions_must_be_0_or_1():
     with pytest.raises(ValueError, match=r"must be 0 or 1, got 7.0 at \(env, agent\) = \(1, 2\)"):
         env.step(actions)
     env.step(np.ones((2, 3, 1), np.float32))
+
+
+def test_float32_trace_after_an_x64_trace_of_the_same_spec():
+    """Cached numpy gather indices must not reach a float32 trace as int64 arrays.
+
+    JAX keeps the array it made from a numpy constant; one made while ``jax.enable_x64`` was
+    on (the DRPSC loop runs under it) is int64 and broke every later float32 step.
+    """
+    env = auv_marl.make_env("pt_adrc_spiral_dive")
+    env.reset(seed=0)
+    spec, state = env.spec_core, env.core_state
+    messages = lambda s: core.group_messages(spec, s, jnp)  # noqa: E731
+    with jax.enable_x64(True):
+        wide = jax.jit(messages)(jax.tree_util.tree_map(jnp.asarray, state))
+    narrow = jax.jit(messages)(jax.tree_util.tree_map(jnp.asarray, state))
+    assert narrow.dtype == jnp.float32
+    np.testing.assert_allclose(np.asarray(narrow), np.asarray(wide), rtol=1e-6, atol=1e-5)

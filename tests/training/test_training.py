@@ -138,8 +138,11 @@ def test_a_directory_is_read_as_an_rllib_checkpoint_and_needs_the_extra(tmp_path
 
     monkeypatch.setitem(sys.modules, "ray", None)  # import ray → ImportError
     monkeypatch.setitem(sys.modules, "ray.rllib", None)
+    with pytest.raises(ValueError, match="neither an RLlib algorithm checkpoint"):
+        LearnedTrigger(tmp_path)  # any folder: named as not a checkpoint, ray never asked for
+    (tmp_path / "module_state.pkl").write_bytes(b"")
     with pytest.raises(ImportError, match=r"auv_marl\[distributed\]"):
-        LearnedTrigger(tmp_path)
+        LearnedTrigger(tmp_path)  # shaped like an RLModule checkpoint: needs the extra
 
 
 def test_bundled_trigger_saves_messages_without_losing_the_formation():
