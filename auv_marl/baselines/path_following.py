@@ -166,7 +166,11 @@ class CoopPathFollowing:
         self._times.append((step + 1) * self.dt)
 
     def stats(self) -> dict[str, Any]:
-        """Messages sent and coordination error (RMS over edges of γ_i − γ_j)."""
+        """Messages sent and coordination error (RMS over edges of γ_i − γ_j).
+
+        ``coordination_rms_after_transient`` is over t ≥ ``transient_s``; ``None`` when the
+        run ended before (not measured).
+        """
         sq = np.asarray(self._coord_sq) if self._coord_sq else np.zeros(1)
         times = np.asarray(self._times) if self._times else np.zeros(1)
         tail = sq[times >= self.transient_s]
@@ -175,7 +179,7 @@ class CoopPathFollowing:
             "messages_per_agent": self.channel.transmissions[1:].tolist(),
             "coordination_rms": float(np.sqrt(np.mean(sq))),
             "coordination_rms_after_transient": (float(np.sqrt(np.mean(tail))) if tail.size
-                                                 else float("nan")),
+                                                 else None),
             "final_coordination_error": float(np.sqrt(sq[-1])),
             "gamma": [] if self.gamma is None else self.gamma.tolist(),
         }

@@ -23,6 +23,13 @@ reason why 1 % takes about 870 s with the paper's gains. Then the certificates: 
 α₁ = 0.136 (with the proof that no gains reach it), the paper's sign reading that does
 reproduce α₂ ≈ 2 (a growth bound), α₁ = 0.002 (α₂, Corollary 1 bound on h_i), the largest
 certified rate, and the rejected 50× configuration.
+
+Every closed-loop run is repeated from each of the perturbed starts
+(``evaluation.spread.PerturbedStarts``: episode seeds, initial positions jittered, which also
+changes the loss draws of ``loss_20pct``): each figure is reported as median [min–max] over
+them (``result["spread"]``) and each claim as the number of starts in which it holds
+(``claims``). The certificates, the synthesis and the modes are computations on fixed
+matrices: deterministic, reported once.
 """
 
 from __future__ import annotations
@@ -39,6 +46,8 @@ from auv_marl.envs import core
 from auv_marl.scenario import load_scenario
 
 REPORT_TIMES = (100.0, 250.0, 500.0, 1000.0)
+DECAY_WINDOW_S = (500.0, 1000.0)
+"""The measured slowest-mode rate is ln(e(500 s)/e(1000 s))/500 s (e: max over followers)."""
 SYNTHESIS_ALPHA1 = 0.005  # twice the paper gains' largest certified rate (0.00233)
 
 
@@ -73,13 +82,16 @@ def _settling(errors: np.ndarray, fraction: float, dt: float) -> float | None:
     return 0.0 if above.size == 0 else float((above[-1] + 1) * dt)
 
 
-def run_consensus(scenario: Any, steps: int, seed: int, **policy_params: Any) -> dict[str, Any]:
+def run_consensus(scenario: Any, steps: int, seed: int, jitter: float = 0.0,
+                  **policy_params: Any) -> dict[str, Any]:
     """One closed-loop run of ``steps`` sampling periods T; error summary and counters.
 
     With an env step dt = T / R (``lmi_spiral_delay_auv5``) it runs ``steps · R`` env steps
     and records the error at the sampling instants, so every time axis is in periods of T.
+    ``jitter`` [m] is the scenario's ``initial_position_jitter`` (a perturbed start, drawn
+    from ``seed``; 0 = the scenario's initial states exactly).
     """
-    env = auv_marl.make_env(scenario)
+    env = auv_marl.make_env(scenario, initial_position_jitter=jitter)
     policy = LMIConsensus(**policy_params)
     env.reset(seed=seed)
     policy.reset(env, seed)
@@ -102,9 +114,15 @@ def run_consensus(scenario: Any, steps: int, seed: int, **policy_params: Any) ->
                 for t in REPORT_TIMES
                 if int(round(t / dt)) < len(errors) and np.all(errors[0] > 0)}
     z = initial_error_vector(first)
+    late = [int(round(t / dt)) for t in DECAY_WINDOW_S]
+    decay = (float(np.log(errors[late[0]].max() / errors[late[1]].max())
+                   / (DECAY_WINDOW_S[1] - DECAY_WINDOW_S[0]))
+             if late[1] < len(errors) and errors[late[1]].max() > 0
+             and errors[late[0]].max() > 0 else None)
     return {
         "converged_time_s": _settling(errors, 0.01, dt),
         "converged_5pct_time_s": _settling(errors, 0.05, dt),
+        "decay_rate_per_s": decay,
         "error_at": at,
         "relative_error_at": relative,
         "final_error": float(errors[-1].max()),
@@ -251,47 +269,165 @@ def synthesized_gains(alpha1: float = SYNTHESIS_ALPHA1) -> dict[str, Any]:
             "alpha2": cert.alpha2 if cert is not None and cert.feasible else None}
 
 
-def reproduce(quick: bool = False, plots_dir: str | None = None, seed: int = 0) -> dict:
-    """Run the LMI reproduction (``quick``: 300 steps instead of 2000)."""
-    steps = 300 if quick else 2000
-    synthesis = synthesized_gains()
-    runs = {
-        "paper": run_consensus("lmi_spiral_delay", steps, seed),
-        "paper_ff": run_consensus("lmi_spiral_delay", steps, seed, leader_feedforward=True),
-        "gains_50x": run_consensus("lmi_spiral_delay", steps, seed, k_p=0.1, k_v=4.0,
-                                   leader_feedforward=True),
-        "loss_20pct": run_consensus(with_loss(0.2), steps, seed, leader_feedforward=True),
-        "auv5_full": run_consensus("lmi_spiral_delay_auv5", steps, seed,
-                                   leader_feedforward=True),
-        "auv5_held": run_consensus(full_auv_held_torque(), steps, seed,
-                                   leader_feedforward=True),
+RUNS = ("paper", "paper_ff", "gains_50x", "loss_20pct", "auv5_full", "auv5_held",
+        "synthesized")
+"""The closed-loop runs, in report order (``synthesized`` only when Theorem 2 gives gains)."""
+
+FIGURES = ("converged_time_s", "converged_5pct_time_s", "relative_error_500s", "final_error",
+           "decay_rate_per_s", "input_set_violations", "projection_active", "max_raw_norm",
+           "max_z")
+"""Per-run figures reported as a spread over the perturbed starts (``result["spread"]``)."""
+
+
+def _run_cases(synthesis: dict[str, Any]) -> dict[str, tuple[Any, dict]]:
+    """Run label → (scenario, policy parameters)."""
+    ff = {"leader_feedforward": True}
+    cases = {
+        "paper": ("lmi_spiral_delay", {}),
+        "paper_ff": ("lmi_spiral_delay", ff),
+        "gains_50x": ("lmi_spiral_delay", {"k_p": 0.1, "k_v": 4.0, **ff}),
+        "loss_20pct": (with_loss(0.2), ff),
+        "auv5_full": ("lmi_spiral_delay_auv5", ff),
+        "auv5_held": (full_auv_held_torque(), ff),
     }
     if synthesis["k_p"] is not None:
-        runs["synthesized"] = run_consensus("lmi_spiral_delay", steps, seed,
-                                            k_p=synthesis["k_p"], k_v=synthesis["k_v"],
-                                            leader_feedforward=True)
-    head = runs["paper_ff"]
-    certificate = certificate_summary(head["max_z"])
+        cases["synthesized"] = ("lmi_spiral_delay",
+                                {"k_p": synthesis["k_p"], "k_v": synthesis["k_v"], **ff})
+    return cases
+
+
+def _figure(run: dict[str, Any], name: str) -> float | None:
+    if name == "relative_error_500s":
+        return run["relative_error_at"].get("500")
+    return run[name]
+
+
+def median_or_none(values: list[float | None]) -> float | None:
+    """Median with ``None`` ordered above every number ("never"): None if the median is one."""
+    ordered = sorted(values, key=lambda v: (v is None, 0.0 if v is None else v))
+    n = len(ordered)
+    middle = ordered[(n - 1) // 2: n // 2 + 1]
+    if any(v is None for v in middle):
+        return None
+    return float(np.mean(middle))
+
+
+def claims(per_start: dict[str, list[dict]]) -> dict[str, dict]:
+    """Claim rates over the starts (``spread.rate``), each evaluated per start.
+
+    * ``paper_ff_1pct``: with the leader feed-forward every follower's error stays below 1 %
+      of its initial value from some t ≤ 1000 s on; ``paper_ff_rel500_below_10pct``: at
+      500 s the residual max_i e_i(500)/e_i(0) is below 10 % (the paper's "≈ 500 s" read as
+      a visual level);
+    * ``paper_never_1pct``: eq. (18) as printed (no leader input) never reaches 1 %;
+      ``feedforward_lowers_final_error``: paired per start, paper_ff ends below paper;
+    * ``no_input_outside_U``: no command of any run leaves U;
+    * ``gains_50x_grows``: the error at the end is above the one at 500 s (the rejected
+      configuration is unstable in simulation too);
+    * ``loss_20pct_1pct``, ``auv5_full_1pct``: they converge to 1 %; ``auv5_held_never_5pct``:
+      the held torque never reaches 5 %;
+    * ``synthesized_1pct_by_500s``: the Theorem 2 gains reach 1 % by 500 s with S_U active.
+    """
+    from auv_marl.evaluation.spread import rate
+
+    def each(label: str, test) -> dict | None:
+        return rate([test(r) for r in per_start[label]]) if label in per_start else None
+
+    n = len(next(iter(per_start.values())))
+    out = {
+        "paper_ff_1pct": each("paper_ff", lambda r: r["converged_time_s"] is not None),
+        "paper_ff_rel500_below_10pct": each(
+            "paper_ff", lambda r: r["relative_error_at"].get("500", np.inf) < 0.10),
+        "paper_never_1pct": each("paper", lambda r: r["converged_time_s"] is None),
+        "feedforward_lowers_final_error": rate([
+            per_start["paper_ff"][i]["final_error"] < per_start["paper"][i]["final_error"]
+            for i in range(n)]),
+        "no_input_outside_U": rate([
+            all(runs[i]["input_set_violations"] == 0 for runs in per_start.values())
+            for i in range(n)]),
+        "gains_50x_grows": each(
+            "gains_50x", lambda r: "500" in r["error_at"]
+            and r["final_error"] > r["error_at"]["500"]),
+        "loss_20pct_1pct": each("loss_20pct", lambda r: r["converged_time_s"] is not None),
+        "auv5_full_1pct": each("auv5_full", lambda r: r["converged_time_s"] is not None),
+        "auv5_held_never_5pct": each("auv5_held",
+                                     lambda r: r["converged_5pct_time_s"] is None),
+        "synthesized_1pct_by_500s": each(
+            "synthesized", lambda r: r["converged_time_s"] is not None
+            and r["converged_time_s"] <= 500.0 and r["projection_active"] > 0),
+    }
+    return {k: v for k, v in out.items() if v is not None}
+
+
+def reproduce(quick: bool = False, plots_dir: str | None = None, seed: int = 0,
+              starts: Any = None) -> dict:
+    """Run the LMI reproduction (``quick``: 300 steps instead of 2000) over perturbed starts.
+
+    ``starts`` (``evaluation.spread.PerturbedStarts``; default 10 starts from ``seed``, 2 with
+    ``quick``): every closed-loop run is repeated from each start; ``result["spread"][figure]
+    [run]`` is the spread of each of ``FIGURES`` and ``result["claims"]`` the claim rates
+    (``claims``). ``result["runs"]`` holds the full record of the first start (plots, error
+    histories); the headline keys are medians over the starts. The certificates, the synthesis
+    and the modal figures are LMI/eigenvalue computations on fixed matrices: deterministic, no
+    start dependence, computed once.
+    """
+    from auv_marl.evaluation.spread import PerturbedStarts
+
+    if starts is None:
+        starts = PerturbedStarts(n=2, first_seed=seed) if quick else PerturbedStarts(
+            first_seed=seed)
+    steps = 300 if quick else 2000
+    synthesis = synthesized_gains()
+    per_start = {
+        label: [run_consensus(scenario, steps, s, jitter=starts.jitter, **params)
+                for s in starts.seeds]
+        for label, (scenario, params) in _run_cases(synthesis).items()
+    }
+    result = summarize(per_start, starts, steps, synthesis)
+    if plots_dir is not None:
+        _plots(result, plots_dir)
+    return result
+
+
+def summarize(per_start: dict[str, list[dict]], starts: Any, steps: int,
+              synthesis: dict[str, Any]) -> dict:
+    """The result of ``reproduce`` from the runs (run label → one record per start)."""
+    from auv_marl.evaluation.spread import spread
+
+    runs = {label: records[0] for label, records in per_start.items()}
+    table = {name: {label: spread(_figure(r, name) for r in records)
+                    for label, records in per_start.items()} for name in FIGURES}
+    table["error_at"] = {label: {f"{t:g}": spread(r["error_at"].get(f"{t:g}") for r in records)
+                                 for t in REPORT_TIMES}
+                         for label, records in per_start.items()}
+    head = per_start["paper_ff"]
+    max_z = median_or_none([r["max_z"] for r in head])
+    certificate = certificate_summary(max_z)
     from auv_marl.baselines.lmi import paper_problem
 
     modes = slowest_modes(paper_problem())
     result = {
         "steps": steps,
+        "starts": {"n": starts.n, "jitter": starts.jitter, "seeds": list(starts.seeds)},
         "runs": runs,
+        "spread": table,
+        "claims": claims(per_start),
         "certificate": certificate,
         "synthesis": synthesis,
         "modes": modes,
-        "converged_time_s": head["converged_time_s"],
-        "relative_error_500s": head["relative_error_at"].get("500"),
-        "input_set_violations": sum(r["input_set_violations"] for r in runs.values()),
-        "projection_active": {k: r["projection_active"] for k, r in runs.items()},
+        "deterministic": ["certificate", "synthesis", "modes"],
+        "converged_time_s": median_or_none([r["converged_time_s"] for r in head]),
+        "relative_error_500s": median_or_none([r["relative_error_at"].get("500")
+                                               for r in head]),
+        "input_set_violations": sum(r["input_set_violations"]
+                                    for records in per_start.values() for r in records),
+        "projection_active": {k: table["projection_active"][k]["median"] for k in per_start},
         "lmi_feasible": certificate["lmi_feasible"],
         "alpha2": certificate["alpha2"],
-        "max_z": head["max_z"],
-        "loss_20pct_converged_time_s": runs["loss_20pct"]["converged_time_s"],
+        "max_z": max_z,
+        "loss_20pct_converged_time_s": median_or_none(
+            [r["converged_time_s"] for r in per_start["loss_20pct"]]),
     }
-    if plots_dir is not None:
-        _plots(result, plots_dir)
     return result
 
 
@@ -316,33 +452,58 @@ def _plots(result: dict, plots_dir: str) -> None:
 
 
 def format_report(result: dict) -> str:
-    """The reproduction as text tables."""
-    lines = [f"LMI reproduction (lmi_spiral_delay, {result['steps']} steps of 0.5 s)", ""]
-    header = f"{'run':12s} " + " ".join(f"e({t:g}s)".rjust(9) for t in REPORT_TIMES)
-    header += (f" {'final':>7s} {'rel500':>6s} {'conv1%':>7s} {'conv5%':>7s} {'viol.':>5s}"
-               f" {'S_U act.':>8s} {'max|pi|':>7s} {'max z':>6s}")
-    lines.append(header)
-    for key, r in result["runs"].items():
-        cells = " ".join(
-            (f"{r['error_at'][f'{t:g}']:9.3f}" if f"{t:g}" in r["error_at"] else f"{'-':>9s}")
-            for t in REPORT_TIMES
-        )
-        conv = ["never" if r[k] is None else f"{r[k]:.1f}"
-                for k in ("converged_time_s", "converged_5pct_time_s")]
-        rel = r["relative_error_at"].get("500")
-        rel = "-" if rel is None else f"{100 * rel:.1f}%"
-        lines.append(
-            f"{key:12s} {cells} {r['final_error']:7.3f} {rel:>6s} {conv[0]:>7s} {conv[1]:>7s} "
-            f"{r['input_set_violations']:5d} {r['projection_active']:8d} "
-            f"{r['max_raw_norm']:7.3f} {r['max_z']:6.2f}"
-        )
+    """The reproduction as text tables: every closed-loop figure as median [min–max]."""
+    from auv_marl.evaluation.spread import format_spread
+
+    st, table = result["starts"], result["spread"]
+    lines = [f"LMI reproduction (lmi_spiral_delay, {result['steps']} steps of 0.5 s), "
+             f"{st['n']} perturbed starts (seeds {st['seeds'][0]}–{st['seeds'][-1]}, initial "
+             f"positions +-{st['jitter']:g} m); cells: median [min–max] over the starts", ""]
+
+    def cell(entry: dict, fmt: str, scale: float = 1.0, none: str = "-") -> str:
+        """Median [min–max]; ``none`` names a start without a value ("never" settled)."""
+        if entry["median"] is None:
+            return none
+        scaled = dict(entry, **{k: entry[k] * scale for k in ("median", "min", "max")})
+        text = format_spread(scaled, fmt)
+        return text.replace(f", {entry['n_none']} of {entry['n']} none",
+                            f" ({entry['n_none']} {none})")
+
+    def block(title: str, columns: list[tuple[str, Any]]) -> None:
+        rows = [[label] + [render(label) for _, render in columns] for label in result["runs"]]
+        head = ["run"] + [name for name, _ in columns]
+        widths = [max(len(r[i]) for r in [head, *rows]) for i in range(len(head))]
+        lines.append(title)
+        for r in [head, *rows]:
+            lines.append("  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip())
+        lines.append("")
+
+    block("consensus error max_i ||zeta_i|| [m]", [
+        (f"e({t:g}s)", lambda k, t=t: cell(table["error_at"][k][f"{t:g}"], ".3f"))
+        for t in REPORT_TIMES] + [("final", lambda k: cell(table["final_error"][k], ".3f"))])
+    block("decay (rel500: max_i e_i(500 s)/e_i(0) [%]; conv1%/conv5%: time after which every "
+          "e_i stays below 1 %/5 % of e_i(0) [s]; rate: ln(e(500)/e(1000))/500 s [1/s])", [
+        ("rel500 [%]", lambda k: cell(table["relative_error_500s"][k], ".2f", 100.0)),
+        ("conv1% [s]", lambda k: cell(table["converged_time_s"][k], ".1f", none="never")),
+        ("conv5% [s]", lambda k: cell(table["converged_5pct_time_s"][k], ".1f",
+                                      none="never")),
+        ("rate [1/s]", lambda k: cell(table["decay_rate_per_s"][k], ".5f")),
+    ])
+    block("input set (viol.: commands outside U; S_U act.: commands S_U changed)", [
+        ("viol.", lambda k: cell(table["input_set_violations"][k], ".0f")),
+        ("S_U act.", lambda k: cell(table["projection_active"][k], ".0f")),
+        ("max|pi|", lambda k: cell(table["max_raw_norm"][k], ".3f")),
+        ("max z", lambda k: cell(table["max_z"][k], ".2f")),
+    ])
+    lines.append("claims (starts in which the claim holds):")
+    for name, r in result["claims"].items():
+        lines.append(f"  {name:32s} {r['holds']} of {r['n']}")
+    lines += ["", "certificates, synthesis and modes below: deterministic (LMI feasibility and "
+              "eigenvalues of fixed matrices), no spread over starts", ""]
     c, s, m = result["certificate"], result["synthesis"], result["modes"]
     h = c["corollary1_h_lower_bound"]
     delayed = m["delayed_one_percent_bound_s"]
     lines += [
-        "rel500: max over followers of e_i(500 s) / e_i(0); conv1%/conv5%: time after which "
-        "every e_i stays below 1 %/5 % of e_i(0)",
-        "",
         f"slowest closed-loop mode, paper gains, no delay: s = {m['delay_free_pole'][0]:.5f} "
         f"+- {m['delay_free_pole'][1]:.5f}j 1/s, time constant {m['time_constant_s']:.0f} s, "
         f"so 1 % of a generic initial error needs about {m['one_percent_bound_s']:.0f} s",

@@ -1,5 +1,6 @@
 """CLF–CBF safety filter (SPEC §5): the QP solver, and "the filter turns a nominal that
-collides in scenario B into one that does not" on a shortened run."""
+collides in scenario B into one that does not" on a shortened run, as a rate over 10
+perturbed starts (seeds 0–9, initial positions jittered by 1e-6 m)."""
 
 from __future__ import annotations
 
@@ -14,9 +15,10 @@ from auv_marl.baselines import cbf, go_to_goal  # noqa: F401  (registers the pol
 from auv_marl.baselines.policy import make_policy
 from auv_marl.baselines.qp import solve_projection_qp
 from auv_marl.cli import run_episode
+from auv_marl.evaluation.spread import PerturbedStarts, rate
 
 GOALS = {"auv_1": [60.0, 33.0, -5.0], "auv_2": [60.0, 33.0, -5.0]}  # beyond the box of B
-STEPS = 300
+STEPS = 240  # the nominal first enters an obstacle at step 212 (seed 0)
 
 
 def _slsqp(x0, w, a, b):
@@ -111,43 +113,61 @@ def test_qp_reports_infeasibility():
     assert not result.feasible
 
 
-@pytest.fixture(scope="module")
-def runs():
-    env = auv_marl.make_env("empc_obstacles")
-    out = {}
-    for label, policy in (
-        ("nominal", make_policy("go_to_goal", goals=GOALS)),
-        ("filtered", make_policy("clf_cbf", nominal="go_to_goal",
-                                 nominal_params={"goals": GOALS})),
-        ("zero_filtered", make_policy("clf_cbf", nominal="zero", use_clf=False)),
-    ):
+STARTS = PerturbedStarts()  # 10 episode seeds, initial positions jittered by 1e-6 m
+START = np.array([[1.0, 10.0, -7.0], [1.0, -7.0, -2.0]])  # scenario B's followers
+GOAL = np.array([GOALS["auv_1"], GOALS["auv_2"]])
+
+
+def _over_starts(policy_fn, steps):
+    """One run of B per perturbed start: collisions, clearances, progress towards GOALS."""
+    env = auv_marl.make_env("empc_obstacles", **STARTS.overrides())
+    out = []
+    for seed in STARTS.seeds:
         record: dict = {}
-        metrics = run_episode(env, policy, seed=0, steps=STEPS, record=record)
-        metrics["final_positions"] = np.asarray(record["positions"][-1])
-        out[label] = metrics
+        metrics = run_episode(env, policy_fn(), seed=seed, steps=steps, record=record)
+        final = np.asarray(record["positions"][-1])
+        metrics["progress"] = (np.linalg.norm(START - GOAL, axis=1)
+                               - np.linalg.norm(final - GOAL, axis=1))
+        out.append(metrics)
     return out
 
 
+@pytest.fixture(scope="module")
+def runs():
+    return {
+        "nominal": _over_starts(lambda: make_policy("go_to_goal", goals=GOALS),
+                                STEPS),
+        "filtered": _over_starts(lambda: make_policy(
+            "clf_cbf", nominal="go_to_goal", nominal_params={"goals": GOALS}), STEPS),
+        "zero": _over_starts(lambda: make_policy("zero"), STEPS),
+    }
+
+
+def _safe(m):
+    """Scenario B's safety claim: no collision, obstacle clearance ≥ d_o = R_o = 1 m (up to
+    5 cm for what the one-step rows neglect: the disturbance, the yaw change within the step),
+    vehicles ≥ the 1 m collision radius apart."""
+    return (m["collisions"] == 0 and m["min_clearance"] >= 1.0 - 0.05
+            and m["min_inter_vehicle_distance"] >= 1.0)
+
+
 def test_nominal_collides_and_filter_does_not(runs):
-    assert runs["nominal"]["collisions"] > 0 and runs["nominal"]["min_clearance"] < 0
-    filtered = runs["filtered"]
-    assert filtered["collisions"] == 0
-    assert filtered["min_clearance"] >= 1.0 - 0.05  # d_o = safe_distance = R_o = 1 m
-    assert filtered["min_inter_vehicle_distance"] >= 1.0
-    assert filtered["policy_stats"]["filter_active_steps"] > 0
+    """Paired per start: the unfiltered nominal collides and the filtered one is safe, in
+    ≥ 9 of 10 perturbed starts; the nominal alone (negative control) is safe in ≤ 1."""
+    paired = rate([n["collisions"] > 0 and n["min_clearance"] < 0 and _safe(f)
+                   and f["policy_stats"]["filter_active_steps"] > 0
+                   for n, f in zip(runs["nominal"], runs["filtered"])])
+    assert paired["holds"] >= 9, paired
+    assert rate([_safe(m) for m in runs["nominal"]])["holds"] <= 1
 
 
 def test_filter_still_makes_progress_and_zero_does_not(runs):
-    """Safety alone is trivial (a zero input is safe); the filtered nominal must also move on."""
-    start = np.array([[1.0, 10.0, -7.0], [1.0, -7.0, -2.0]])
-    goal = np.array([GOALS["auv_1"], GOALS["auv_2"]])
-
-    def progress(label):
-        final = runs[label]["final_positions"]
-        return np.linalg.norm(start - goal, axis=1) - np.linalg.norm(final - goal, axis=1)
-
-    assert np.all(progress("filtered") > 20.0)
-    assert not np.all(progress("zero_filtered") > 20.0)
+    """Safety alone is trivial (a zero input is safe); the filtered nominal must also move on:
+    each follower ≥ 20 m closer to its goal in ≥ 9 of 10 starts, the zero policy in ≤ 1."""
+    filtered = rate([np.all(m["progress"] > 20.0) for m in runs["filtered"]])
+    zero = rate([np.all(m["progress"] > 20.0) for m in runs["zero"]])
+    assert filtered["holds"] >= 9, filtered
+    assert zero["holds"] <= 1, zero
 
 
 def test_infeasible_qp_is_reported_and_handled():
@@ -171,10 +191,12 @@ def test_unsupported_model_raises_at_reset():
 
 
 def test_filter_makes_formation_pd_safe_in_b():
-    """With the current env, formation_pd enters an obstacle of B within 12 s; filtered, not."""
-    env = auv_marl.make_env("empc_obstacles")
-    nominal = run_episode(env, make_policy("formation_pd"), seed=0, steps=120)
-    filtered = run_episode(env, make_policy("clf_cbf", nominal="formation_pd"), seed=0, steps=120)
-    assert nominal["collisions"] > 0
-    assert filtered["collisions"] == 0 and filtered["min_clearance"] >= 0.95
-    assert filtered["formation_rmse"] < 1.1 * nominal["formation_rmse"]
+    """formation_pd enters an obstacle of B within 12 s, filtered it does not, at ≤ 10 % more
+    formation RMSE: paired per start, in ≥ 9 of 10 perturbed starts."""
+    nominal = _over_starts(lambda: make_policy("formation_pd"), 120)
+    filtered = _over_starts(lambda: make_policy("clf_cbf", nominal="formation_pd"), 120)
+    paired = rate([n["collisions"] > 0 and f["collisions"] == 0 and f["min_clearance"] >= 0.95
+                   and f["formation_rmse"] < 1.1 * n["formation_rmse"]
+                   for n, f in zip(nominal, filtered)])
+    assert paired["holds"] >= 9, paired
+    assert rate([n["collisions"] == 0 for n in nominal])["holds"] <= 1  # negative control

@@ -18,14 +18,17 @@ import auv_marl
 from auv_marl.baselines import cbf, go_to_goal  # noqa: F401  (registers the policies)
 from auv_marl.baselines.policy import make_policy
 from auv_marl.cli import run_episode
+from auv_marl.evaluation.spread import PerturbedStarts, rate
 
 GOALS = {"auv_1": [60.0, 33.0, -5.0], "auv_2": [60.0, 33.0, -5.0]}  # as in the reproduction
 STEPS = 80
+STARTS = PerturbedStarts()  # 10 episode seeds, initial positions jittered by 1e-6 m
 
 
-def _heave_flips(**options) -> tuple[dict[str, int], dict]:
-    """Run B for STEPS steps; per follower, the steps where w jumps from ±a to ∓a."""
-    env = auv_marl.make_env("empc_obstacles")
+def _heave_flips(seed: int = 0, **options) -> tuple[dict[str, int], dict]:
+    """Run B for STEPS steps from a perturbed start; per follower, the steps where w jumps
+    from ±a to ∓a."""
+    env = auv_marl.make_env("empc_obstacles", **STARTS.overrides())
     policy = make_policy("clf_cbf", nominal="go_to_goal", nominal_params={"goals": GOALS},
                          **options)
     heave: dict[str, list[float]] = {}
@@ -39,7 +42,7 @@ def _heave_flips(**options) -> tuple[dict[str, int], dict]:
         return b
 
     policy.filter_velocity = logged
-    metrics = run_episode(env, policy, seed=0, steps=STEPS)
+    metrics = run_episode(env, policy, seed=seed, steps=STEPS)
     flips = {}
     for agent, w in heave.items():
         w, a = np.asarray(w), limits[agent]
@@ -48,16 +51,23 @@ def _heave_flips(**options) -> tuple[dict[str, int], dict]:
 
 
 def test_continuous_time_clf_row_chatters():
-    """The defect, kept reproducible behind ``discrete_clf=False``."""
-    flips, _ = _heave_flips(discrete_clf=False)
-    assert all(n > 20 for n in flips.values()), flips  # 122/149 in 400 steps; ≈ 30 in 80
+    """The defect, kept reproducible behind ``discrete_clf=False``: > 20 flips per follower
+    in ≥ 9 of 10 perturbed starts (122/149 in 400 steps at seed 0; ≈ 30 in 80). It is the
+    negative control of the next test."""
+    holds = rate([all(n > 20 for n in _heave_flips(seed, discrete_clf=False)[0].values())
+                  for seed in STARTS.seeds])
+    assert holds["holds"] >= 9, holds
 
 
 def test_heave_input_does_not_chatter():
-    flips, metrics = _heave_flips()
-    assert all(n == 0 for n in flips.values()), flips
-    assert metrics["collisions"] == 0
-    assert metrics["policy_stats"]["infeasible_steps"] == 0
+    """No flip, no collision, no infeasible QP in ≥ 9 of 10 perturbed starts."""
+    def clean(seed):
+        flips, metrics = _heave_flips(seed)
+        return (all(n == 0 for n in flips.values()) and metrics["collisions"] == 0
+                and metrics["policy_stats"]["infeasible_steps"] == 0)
+
+    holds = rate([clean(seed) for seed in STARTS.seeds])
+    assert holds["holds"] >= 9, holds
 
 
 @pytest.mark.parametrize("seed", range(3))

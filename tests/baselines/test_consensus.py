@@ -7,17 +7,26 @@ import pytest
 import auv_marl
 from auv_marl.baselines.consensus import LMIConsensus
 from auv_marl.evaluation.reproduce_lmi import full_auv_held_torque, run_consensus
+from auv_marl.evaluation.spread import PerturbedStarts, rate
 from auv_marl.scenario import load_scenario
 
 STEPS = 240  # 120 s of the paper's 1000 s
+STARTS = PerturbedStarts()  # 10 episode seeds, initial positions jittered by 1e-6 m
 
 
 def test_consensus_shrinks_the_error_without_leaving_u_and_zero_gains_do_not():
-    run = run_consensus("lmi_spiral_delay", STEPS, seed=0)
-    assert run["input_set_violations"] == 0
-    assert run["final_error"] < 0.6 * run["initial_error"]
-    idle = run_consensus("lmi_spiral_delay", STEPS, seed=0, k_p=0.0, k_v=0.0)
-    assert idle["final_error"] > 0.9 * idle["initial_error"], "zero gains must not converge"
+    """Within 120 s the consensus error falls below 60 % of its initial value with every
+    command inside U, in ≥ 9 of 10 perturbed starts; with zero gains (negative control) the
+    claim holds in ≤ 1."""
+    def shrinks(run):
+        return run["input_set_violations"] == 0 and run["final_error"] < 0.6 * run["initial_error"]
+
+    law = rate([shrinks(run_consensus("lmi_spiral_delay", STEPS, seed, jitter=STARTS.jitter))
+                for seed in STARTS.seeds])
+    idle = rate([shrinks(run_consensus("lmi_spiral_delay", STEPS, seed, jitter=STARTS.jitter,
+                                       k_p=0.0, k_v=0.0)) for seed in STARTS.seeds])
+    assert law["holds"] >= 9, law
+    assert idle["holds"] <= 1, idle
 
 
 def test_large_gains_activate_s_u_but_never_leave_u():
@@ -226,8 +235,11 @@ def test_reproduce_quick_reports_the_issue_keys():
     from auv_marl.evaluation.reproduce_lmi import format_report, reproduce
 
     result = reproduce(quick=True)
-    for key in ("converged_time_s", "input_set_violations", "lmi_feasible", "alpha2", "max_z"):
+    for key in ("converged_time_s", "input_set_violations", "lmi_feasible", "alpha2", "max_z",
+                "spread", "claims"):
         assert key in result
+    assert result["spread"]["final_error"]["paper_ff"]["n"] == 2
+    assert result["claims"]["no_input_outside_U"]["holds"] == 2
     assert result["input_set_violations"] == 0 and result["lmi_feasible"]
     assert not result["certificate"]["lmi_feasible_printed"]
     assert not result["certificate"]["gains_50x_feasible"]
