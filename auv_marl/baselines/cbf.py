@@ -1,4 +1,4 @@
-"""CLF–CBF quadratic-program safety filter around any nominal policy (SPEC §5, LYAP-OPT).
+"""CLF–CBF quadratic-program safety filter around any nominal policy ([LYAP-OPT], LYAP-OPT).
 
 The talk's QP ("Stabilization and Safety using QPs"),
 
@@ -9,7 +9,7 @@ The talk's QP ("Stabilization and Safety using QPs"),
 
 is solved per agent and per step with the nominal policy's input as ``u_nom`` (the talk writes
 ½‖u‖², the pointwise min-norm controller; a *filter* minimises the deviation from the nominal
-instead — reconstruction). Supported vehicle model: ``kinematic_auv`` (SPEC §1 eq. 1), whose
+instead — reconstruction). Supported vehicle model: ``kinematic_auv`` ([EMPC] eq. 1), whose
 inputs are velocities, so every CBF has relative degree one and acts on the velocity input:
 u = b = [u, v, w] (body frame), ṗ = R_z(ψ) b; the yaw rate r and the transmit decision of
 the nominal action pass through unchanged. Other models raise ``ValueError`` at ``reset``
@@ -38,7 +38,7 @@ Functions (all onboard information):
   position extrapolated by its velocity over its age), ``ḣ_k = n_kᵀ(R b − v̂_k)``; each vehicle
   takes full responsibility (the leader does not avoid).
 - Robustness: each CBF row is tightened by ``robust_margin`` [m/s] (bounded disturbance C₀ of
-  SPEC §1 and neighbour-prediction error).
+  [EMPC] and neighbour-prediction error).
 
 Discrete-time safety: obstacles and the ball around a neighbour are convex, so sd is convex
 outside them and h(p + Δ) ≥ h(p) + ∇hᵀΔ; with the CBF row over one step of length dt,

@@ -1,4 +1,4 @@
-"""Delayed dual-topology formation consensus with a nonconvex input set (SPEC §2, eq. 18).
+"""Delayed dual-topology formation consensus with a nonconvex input set ([LMI], eq. 18).
 
 Yue et al., JMSE 2023, 11, 1362. For follower i with state ξ_i = [ξ1_i; ξ2_i] (pose
 [x, y, z, θ, ψ] and pose rates) and formation offset Δ_i = [Δd_i; 0]:
@@ -12,7 +12,7 @@ uses of another vehicle is the last message it *received* on that channel; "(k �
 message's age, so the follower pairs each received ξ_j(k − τ) with its own ξ_i(k − τ) from
 its own history (the relative measurement of eq. 18 is taken at the delayed instant).
 Pitch and yaw differences are wrapped to (−π, π] (the leader's tangent heading is reported
-wrapped). Messages older than ``max_delay_steps`` (M̄) are stale and dropped from the sums (SPEC §2:
+wrapped). Messages older than ``max_delay_steps`` (M̄) are stale and dropped from the sums ([LMI]:
 unbounded delays are capped). S_U is the radial constraint operator onto the agent's
 star-shaped input set (``input_sets.radial_projection``; the paper's set by default).
 
@@ -66,7 +66,7 @@ SUPPORTED_MODELS = ("double_integrator_auv", "auv5_full")
 
 @register_policy("lmi_consensus")
 class LMIConsensus:
-    """The constrained coordination law of SPEC §2 eq. (18) (see module docstring)."""
+    """The constrained coordination law of [LMI] eq. (18) (see module docstring)."""
 
     name = "lmi_consensus"
 
@@ -145,7 +145,7 @@ class LMIConsensus:
 
         T is the sampling period (the command is held over it), not the env step.
 
-        The mission path is known a priori (the spiral of SPEC §2); with this feed-forward the
+        The mission path is known a priori (the spiral of [LMI]); with this feed-forward the
         error dynamics are exactly eq. (24), which the paper derives for an unforced leader.
         The leader message carries pitch 0, so the pitch entry is 0.
         """

@@ -1,6 +1,6 @@
 """Straight-line go-to-goal law for kinematic AUVs: a nominal controller that ignores safety.
 
-Used as the *unsafe nominal* of the CLF–CBF filter demonstration (SPEC §5; issue: "the
+Used as the *unsafe nominal* of the CLF–CBF filter demonstration ([LYAP-OPT]; issue: "the
 CLF–CBF filter turns a nominal controller that collides in B into one that does not"): the
 formation PD law does not collide in scenario B (its formation passes ≥ 4 m from every
 obstacle), so the demonstration gives each follower a fixed goal and this law flies it

@@ -1,7 +1,7 @@
 """Nonconvex control-input sets and the radial constraint operator S_U.
 
 Implements Assumption 1 and eq. (17) of Yue et al., *J. Mar. Sci. Eng.* 2023, 11, 1362
-(SPEC §2, "LMI"). Every follower's input u_i must lie in a compact, possibly nonconvex set
+([LMI], "LMI"). Every follower's input u_i must lie in a compact, possibly nonconvex set
 U_i ⊂ R^d with 0 ∈ U_i. The paper's constraint operator is
 
     S_U(y) = (y / ‖y‖) · max{γ ∈ [0, ‖y‖] : β γ y/‖y‖ ∈ U for all β ∈ [0, 1]},  S_U(0) = 0,

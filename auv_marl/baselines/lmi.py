@@ -1,6 +1,6 @@
 """Lyapunov–Krasovskii LMI certificate for delayed discrete-time leader–follower consensus.
 
-Theorem 1 of Yue et al., *J. Mar. Sci. Eng.* 2023, 11, 1362 (SPEC §2), reconstructed. The
+Theorem 1 of Yue et al., *J. Mar. Sci. Eng.* 2023, 11, 1362 ([LMI]), reconstructed. The
 derivation and every reconstruction are in ``docs/baselines/lmi_certificate.md``; in short:
 
 * **Kronecker reduction.** With K_p = k_p I₅, K_v = k_v I₅, eq. (24) is I₅ ⊗ (one axis)
@@ -191,7 +191,7 @@ class Verification:
 
 
 def paper_problem(*, alpha1: float = 0.136, h_lower: float = 1.0) -> ConsensusLMIProblem:
-    """Return the §5 configuration (SPEC §2; Laplacian signs reconstructed as in SPEC).
+    """Return the §5 configuration of [LMI] (Laplacian signs reconstructed).
 
     With α₁ = 0.136 it is *not* certifiable by any method: the constant-delay loop
     (τ_p, τ_v) = (2, 0) has spectral radius 0.99755, so α₁ < 0.00245 is necessary.

@@ -1,4 +1,4 @@
-"""Lyapunov backstepping trajectory tracking of the underactuated 5-DOF AUV (SPEC §5, LYAP-OPT).
+"""Lyapunov backstepping trajectory tracking of the underactuated 5-DOF AUV ([LYAP-OPT], LYAP-OPT).
 
 The talk's "Lyapunov based trajectory tracking of an underactuated vehicle" (after Aguiar &
 Hespanha, IEEE TAC 52(8), 2007), for the ``auv5`` model (τ = [τ_u, τ_q, τ_r]), tracking

@@ -1,4 +1,4 @@
-"""Cooperative path following with event-triggered exchange of the path parameter γ (SPEC §5).
+"""Cooperative path following with event-triggered exchange of the path parameter γ ([LYAP-OPT]).
 
 The talk's "Cooperative Path Following" (Rego, Hung, Jones, Pascoal & Aguiar, IET 2019):
 each vehicle i follows its own path p_i(γ_i) and the team coordinates *only* through the path

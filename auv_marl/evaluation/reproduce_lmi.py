@@ -1,4 +1,4 @@
-"""Reproduction of SPEC §2 (Yue et al., LMI): delayed dual-topology consensus, 5 followers.
+"""Reproduction of [LMI] (Yue et al., LMI): delayed dual-topology consensus, 5 followers.
 
 ``auv-marl reproduce lmi`` runs ``lmi_spiral_delay`` (T = 0.5 s, 2000 steps, the paper's
 topologies, delays, gains) with the ``lmi_consensus`` policy and prints, per run: the consensus

@@ -1,4 +1,4 @@
-"""Reproduction of the LYAP-OPT toolbox (SPEC §5): CLF–CBF filter, backstepping, CPF.
+"""Reproduction of the LYAP-OPT toolbox ([LYAP-OPT]): CLF–CBF filter, backstepping, CPF.
 
 Source: the LYAP-OPT talk, slides "Stabilization and Safety using QPs", "Lyapunov based
 trajectory tracking of an underactuated vehicle" (after Aguiar & Hespanha, IEEE TAC 2007),

@@ -1,4 +1,4 @@
-"""CLF–CBF safety filter (SPEC §5): the QP solver, and "the filter turns a nominal that
+"""CLF–CBF safety filter ([LYAP-OPT]): the QP solver, and "the filter turns a nominal that
 collides in scenario B into one that does not" on a shortened run, as a rate over 10
 perturbed starts (seeds 0–9, initial positions jittered by 1e-6 m)."""
 

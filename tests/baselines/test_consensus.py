@@ -1,4 +1,4 @@
-"""The delayed dual-topology consensus law of SPEC §2 (eq. 18) in closed loop."""
+"""The delayed dual-topology consensus law of [LMI] (eq. 18) in closed loop."""
 
 import dataclasses
 

@@ -1,4 +1,4 @@
-"""Tests for the nonconvex input sets and the radial constraint operator S_U (SPEC §2)."""
+"""Tests for the nonconvex input sets and the radial constraint operator S_U ([LMI])."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""Tests for the Lyapunov–Krasovskii LMI certificate (SPEC §2, Theorem 1 reconstructed)."""
+"""Tests for the Lyapunov–Krasovskii LMI certificate ([LMI], Theorem 1 reconstructed)."""
 
 import dataclasses
 import json

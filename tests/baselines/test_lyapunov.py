@@ -1,4 +1,4 @@
-"""Lyapunov backstepping tracking of the underactuated 5-DOF AUV (SPEC §5) on PT-ADRC."""
+"""Lyapunov backstepping tracking of the underactuated 5-DOF AUV ([LYAP-OPT]) on PT-ADRC."""
 
 from __future__ import annotations
 
@@ -35,7 +35,7 @@ def test_tracks_the_spiral_dive_and_zero_policy_does_not():
 
 @pytest.mark.slow
 def test_final_error_scales_with_delta():
-    """SPEC §5: the error converges to a ball ∝ ‖δ‖. On the nominal plant the vehicle pinned to
+    """[LYAP-OPT]: the error converges to a ball ∝ ‖δ‖. On the nominal plant the vehicle pinned to
     the leader ends at distance ‖δ‖ (the tracked point δ ahead converges), and the team's mean
     final error grows in proportion to ‖δ‖ over δ = 0.5, 1, 2 m: both in ≥ 9 of 10 perturbed
     starts (slow: 30 runs; ``auv-marl reproduce lyap-opt`` reports the same claims over its

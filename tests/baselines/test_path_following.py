@@ -1,4 +1,4 @@
-"""Cooperative path following with γ-only, event-triggered exchange (SPEC §5)."""
+"""Cooperative path following with γ-only, event-triggered exchange ([LYAP-OPT])."""
 
 from __future__ import annotations
 

@@ -1,7 +1,7 @@
-# Cooperative path following (SPEC §5, LYAP-OPT "Cooperative Path Following"): three kinematic
+# Cooperative path following ([LYAP-OPT], LYAP-OPT "Cooperative Path Following"): three kinematic
 # AUVs on parallel straight paths exchange only their path parameter gamma.
 name: coop_path_following
-paper: "LYAP-OPT (SPEC §5), cooperative path following with event-triggered communication"
+paper: "LYAP-OPT ([LYAP-OPT]), cooperative path following with event-triggered communication"
 description: >
   Paths p_i(gamma) = [gamma, y_i, z_i] (parallel lines along +x, lateral offsets y_i = 6, 0,
   -6 m, depth -5 m). The virtual leader moves along x at the common path speed v_d = 1 m/s;

@@ -1,7 +1,7 @@
-# LMI (SPEC §2): leader + 5 feedback-linearized AUVs (discrete double integrators), separate
+# LMI ([LMI]): leader + 5 feedback-linearized AUVs (discrete double integrators), separate
 # position and velocity topologies with time-varying delays, spiral leader path.
 name: lmi_spiral_delay
-paper: "LMI (SPEC §2), Yue et al., JMSE 2023, 11, 1362"
+paper: "LMI ([LMI]), Yue et al., JMSE 2023, 11, 1362"
 description: >
   T = 0.5 s, k = 1..2000. Position topology L_p with pinning L_p0 = diag(1,1,0,0,0), velocity
   topology L_v with L_v0 = diag(0,0,1,1,1) (signs reconstructed). Delays are 0 for t < 4 s,

@@ -1,7 +1,7 @@
-# LMI (SPEC §2) on the nonlinear plant: lmi_spiral_delay with the fully actuated 5-DOF AUV
+# LMI ([LMI]) on the nonlinear plant: lmi_spiral_delay with the fully actuated 5-DOF AUV
 # (WL-2) and an inner computed-torque loop 10x faster than the consensus sampling.
 name: lmi_spiral_delay_auv5
-paper: "LMI (SPEC §2), Yue et al., JMSE 2023, 11, 1362"
+paper: "LMI ([LMI]), Yue et al., JMSE 2023, 11, 1362"
 description: >
   lmi_spiral_delay (same leader, topologies, offsets, initial poses, surge 0.5 m/s) with the
   auv5_full WL-2 model. The env steps at dt = T/10 = 0.05 s; the consensus law samples every
