@@ -108,6 +108,24 @@ BAD = [
 ]
 
 
+NON_FINITE = [
+    ("reward weight nan", lambda d: d.setdefault("reward", {}).update(formation=float("nan")),
+     ["reward.formation", "finite"]),
+    ("reward weight inf", lambda d: d.setdefault("reward", {}).update(comm=float("inf")),
+     ["reward.comm", "finite"]),
+    ("collision_radius nan", lambda d: d.update(collision_radius=float("nan")),
+     ["collision_radius", "finite"]),
+    ("initial_low nan", lambda d: d["team"][0]["initial_low"].__setitem__(0, float("nan")),
+     ["team[0].initial_low[0]", "finite"]),
+    ("leader gain nan", lambda d: d["leader"].update(gain=float("nan")), ["leader.gain"]),
+    ("leader max_speed negative", lambda d: d["leader"].update(max_speed=-2.0),
+     ["leader", "max_speed", "> 0"]),
+    ("seed negative", lambda d: d.update(seed=-1), ["seed", ">= 0"]),
+    ("too many followers", lambda d: d["team"][0].update(count=20_000), ["20000 followers"]),
+]
+BAD += NON_FINITE
+
+
 @pytest.mark.parametrize(("edit", "needles"), [(e, n) for _, e, n in BAD],
                          ids=[case for case, _, _ in BAD])
 def test_bad_yaml_is_rejected_naming_key_and_file(tmp_path, edit, needles):
@@ -209,34 +227,6 @@ def test_n_followers_override_needs_a_resizable_scenario(name):
 def test_badly_typed_overrides_are_rejected_with_config_error(overrides, needle):
     with pytest.raises(ConfigError, match=needle):
         auv_marl.load_scenario("training_small", **overrides)
-
-
-NON_FINITE = [
-    ("reward weight nan", lambda d: d.setdefault("reward", {}).update(formation=float("nan")),
-     ["reward.formation", "finite"]),
-    ("reward weight inf", lambda d: d.setdefault("reward", {}).update(comm=float("inf")),
-     ["reward.comm", "finite"]),
-    ("collision_radius nan", lambda d: d.update(collision_radius=float("nan")),
-     ["collision_radius", "finite"]),
-    ("initial_low nan", lambda d: d["team"][0]["initial_low"].__setitem__(0, float("nan")),
-     ["team[0].initial_low[0]", "finite"]),
-    ("leader gain nan", lambda d: d["leader"].update(gain=float("nan")), ["leader.gain"]),
-    ("leader max_speed negative", lambda d: d["leader"].update(max_speed=-2.0),
-     ["leader", "max_speed", "> 0"]),
-    ("seed negative", lambda d: d.update(seed=-1), ["seed", ">= 0"]),
-    ("too many followers", lambda d: d["team"][0].update(count=20_000), ["20000 followers"]),
-]
-
-
-@pytest.mark.parametrize(("edit", "needles"), [(e, n) for _, e, n in NON_FINITE],
-                         ids=[case for case, _, _ in NON_FINITE])
-def test_non_finite_and_out_of_range_values_are_rejected(tmp_path, edit, needles):
-    path = tmp_path / "bad.yaml"
-    path.write_text(yaml.safe_dump(_mutate(edit)))
-    with pytest.raises(ConfigError) as caught:
-        auv_marl.load_scenario(path)
-    message = str(caught.value)
-    assert str(path) in message and all(n in message for n in needles), message
 
 
 @pytest.mark.parametrize(("content", "needle"), [
