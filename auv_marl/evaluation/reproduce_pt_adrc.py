@@ -1,19 +1,30 @@
-"""Reproduction of PT-ADRC (SPEC §3; Yao et al., JMSE 2025, 13, 1607, Figs. 6–10).
+"""Reproduction of PT-ADRC (Yao et al., JMSE 2025, 13, 1607, Figs. 6–10) over perturbed starts.
 
 Runs ``pt_adrc``, ``adrc`` and ``fixed_time`` on ``pt_adrc_spiral_dive`` (4 WL-2 AUVs, spiral
 dive, rotating offsets, the paper's disturbance, ±200 saturation, dt = 0.01 s) and a T_c sweep
 (3, 6, 12 s) of ``pt_adrc``, once with the Table 4 FxTD (``t_c_sweep``) and once with the
-FxTD time-scaled by ``FAST_TD_SCALE`` (``t_c_sweep_fast_td``). Per controller it reports
-(evaluation only reads the true plant):
+FxTD time-scaled by ``FAST_TD_SCALE`` (``t_c_sweep_fast_td``; the policies' default TD, used
+in the comparison), each from every start of a
+``PerturbedStarts`` set (the loop is saturated at first and amplifies any difference of the
+start, down to the last floating-point bit; a figure of one trajectory is not a result).
+Per run it measures (evaluation only reads the true plant):
 
 - ``settling_time_s``: time after which the formation error norm max_i ‖x_{i,1} − p_0‖ stays
-  < 0.01 m, where x_{i,1} = η̄_i − δ_i is the *virtual point* minus the offset (the controlled
-  output of the paper; the centre of mass trails it by ℓ, so its error never goes below ℓ);
-- ``rmse_after_tp``: RMS of that error over agents and t ≥ T_p (T_p = √2 T_c = 6√2 s);
-- ``max_abs_tau``, ``saturated_fraction`` (agent-steps with a component at ±200);
+  < 0.01 m to the end of the run, where x_{i,1} = η̄_i − δ_i is the *virtual point* minus the
+  offset (the controlled output of the paper; the centre of mass trails it by ℓ);
+- ``rmse_after_tp``, ``max_error_after_tp``: RMS and maximum of that error over agents and
+  t ≥ T_p (T_p = √2 T_c = 6√2 s);
+- ``max_abs_tau``, ``saturated_fraction`` (agent-steps with a component at ±200; also before
+  and after T_p), ``tau_std_after_tp`` (largest standard deviation of an input component
+  after T_p: Fig. 9's "inputs constant after T_p");
 - ``eso_error_at_tp``: max_i ‖F̂_i − F_i‖ at T_p, F_i = ν̄̇ − M̄⁻¹τ̄ computed from the true
   plant (and ``eso_error_peak``, its maximum over the run, for scale);
 - ``constraint_violations``: agent-steps with x_{i,1} outside the time-varying bounds.
+
+:func:`reproduce` reports each figure as median [min–max] over the starts and each claim
+(:func:`settles_within`, :func:`error_below_after_tp`, :func:`constraints_kept`,
+:func:`eso_converged`, the paired RMSE comparison, the sweep's T_p < 2 T_c) as the number of
+starts in which it holds.
 """
 
 from __future__ import annotations
@@ -25,15 +36,20 @@ from typing import Any
 import numpy as np
 
 from auv_marl.baselines.pt_adrc.observers import TDGains
+from auv_marl.baselines.pt_adrc.policy import DEFAULT_TD_SCALE
 
 SCENARIO = "pt_adrc_spiral_dive"
 CONTROLLERS = ("pt_adrc", "adrc", "fixed_time")
 SWEEP = (3.0, 6.0, 12.0)
-# The sweep is run twice: with the Table 4 FxTD, and with the FxTD on a clock 4x faster
-# (TDGains.time_scaled): Remark 5 asks T_td < T_p, and the Table 4 TD is too slow for the loop
-# at T_c = 3 and 12 (docs/baselines/pt_adrc.md, "T_c sweep").
-FAST_TD_SCALE = 4.0
+# The sweep is run twice: with the printed Table 4 FxTD, and with the FxTD on a clock 4x faster
+# (TDGains.time_scaled; the policies' default, policy.DEFAULT_TD_SCALE): Remark 5 asks
+# T_td < T_p, and the Table 4 TD is too slow for the loop (docs/baselines/pt_adrc.md).
+FAST_TD_SCALE = DEFAULT_TD_SCALE
 THRESHOLD = 0.01
+COMPARISON_STEPS = 2000  # 20 s: T_p = 8.49 s plus the after-T_p window of the RMSE
+SWEEP_MARGIN_S = 6.0  # sweep horizon 2 T_c + 6 s (the error must stay settled)
+CLAIM_FRACTION = 0.9  # a claim "holds" when it holds in >= 9 of 10 starts
+DEFAULT_ELL = 2.0  # ℓ of the PT-ADRC policies (docs/baselines/pt_adrc.md)
 
 
 def _true_lumped(env: Any, state: np.ndarray, tau: np.ndarray, t: float) -> np.ndarray:
@@ -48,18 +64,38 @@ def _true_lumped(env: Any, state: np.ndarray, tau: np.ndarray, t: float) -> np.n
     return nu_dot[:, [0, 3, 4]] - inv_m * tau
 
 
-def run(policy_name: str, steps: int, seed: int = 0, **params: Any) -> dict[str, Any]:
-    """One closed-loop run; per-step traces of the quantities of the module docstring."""
+def run(policy_name: str, steps: int, seed: int = 0, jitter: float = 0.0,
+        overrides: dict | None = None, **params: Any) -> dict[str, Any]:
+    """One closed-loop run; per-step traces of the quantities of the module docstring.
+
+    Args:
+        policy_name: ``pt_adrc``, ``adrc``, ``fixed_time`` (or any registered policy that
+            exposes ``ell``, ``bounds`` and ``diagnostics()``).
+        steps: Control steps (dt = 0.01 s).
+        seed: Episode seed.
+        jitter: Half-width [m] of the uniform perturbation of the followers' initial
+            positions (scenario ``initial_position_jitter``; 0 = the nominal start).
+        overrides: Further scenario overrides for ``make_env`` (e.g. another ``comm`` graph,
+            for diagnostics; None: the scenario as bundled).
+        **params: Policy parameters.
+
+    """
     import auv_marl
     from auv_marl.baselines.policy import make_policy
     from auv_marl.baselines.pt_adrc import policy as _registered  # noqa: F401
+    from auv_marl.baselines.pt_adrc.utabf import SinusoidalBounds
     from auv_marl.baselines.pt_adrc.virtual_point import virtual_point
 
-    env = auv_marl.make_env(SCENARIO, max_steps=steps)
+    env = auv_marl.make_env(SCENARIO, **{"max_steps": steps, "initial_position_jitter": jitter,
+                                         **(overrides or {})})
     env.reset(seed=seed)
     policy = make_policy(policy_name, **params)
     policy.reset(env, seed)
+    # a policy without them (the ``zero`` negative control) is measured like PT-ADRC's defaults
+    ell = getattr(policy, "ell", DEFAULT_ELL)
+    bounds = getattr(policy, "bounds", SinusoidalBounds())
     spec = env.spec_core
+    names = spec.groups[0].agent_names
     limit = np.asarray(spec.groups[0].input_limit)
     trace: dict[str, list] = {k: [] for k in ("t", "error", "tau", "violations", "eso",
                                               "cg_error")}
@@ -70,13 +106,17 @@ def run(policy_name: str, steps: int, seed: int = 0, **params: Any) -> dict[str,
         views = env.local_views()
         x_before = np.array(env.core_state.groups[0])
         t_before = env.core_state.step * spec.dt
-        actions = policy.act(views)
+        try:
+            actions = policy.act(views)
+        except FloatingPointError as error:  # e.g. a diverging observer: the run failed
+            failure = f"{type(error).__name__}: {error}"
+            break
         _, _, _, _, infos = env.step(actions)
         state = env.core_state
         tau = np.asarray(state.applied[0])
-        diag = policy.diagnostics()
-        if all("f_hat" in diag[a] for a in spec.groups[0].agent_names):
-            f_hat = np.array([diag[a]["f_hat"] for a in spec.groups[0].agent_names])
+        diag = policy.diagnostics() if hasattr(policy, "diagnostics") else {}
+        if all("f_hat" in diag.get(a, {}) for a in names):
+            f_hat = np.array([diag[a]["f_hat"] for a in names])
             f_true = _true_lumped(env, x_before, tau, t_before)
             trace["eso"].append(float(np.max(np.linalg.norm(f_hat - f_true, axis=1))))
         else:
@@ -84,18 +124,19 @@ def run(policy_name: str, steps: int, seed: int = 0, **params: Any) -> dict[str,
         t = state.step * spec.dt
         x = np.asarray(state.groups[0])
         offsets = np.asarray(spec.formation.offsets(t, 0.0, np))
-        x1 = np.array([virtual_point(row, policy.ell) for row in x]) - offsets
+        x1 = np.array([virtual_point(row, ell) for row in x]) - offsets
         trace["t"].append(t)
         trace["error"].append(np.linalg.norm(x1 - state.leader[:3], axis=1))
         trace["tau"].append(tau)
-        trace["violations"].append(int(np.sum(np.any(policy.bounds.violated(x1, t), axis=1))))
+        trace["violations"].append(int(np.sum(np.any(bounds.violated(x1, t), axis=1))))
         trace["cg_error"].append(max(i["formation_error"] for i in infos.values()))
         if infos and next(iter(infos.values())).get("numerical_failure"):
             failure = next(iter(infos.values())).get("failure", "numerical failure")
     out = {k: np.asarray(v) for k, v in trace.items()}
     out["limit"] = limit
     out["failure"] = failure
-    out["t_c"] = policy.t_c_used
+    out["t_c"] = getattr(policy, "t_c_used", None)
+    out["steps"] = steps
     return out
 
 
@@ -111,24 +152,33 @@ def settling_time(t: np.ndarray, error: np.ndarray, threshold: float = THRESHOLD
 
 
 def summarize(trace: dict[str, Any], t_p: float) -> dict[str, Any]:
-    """Compute the per-controller metrics of the module docstring from one run's trace."""
+    """Compute the per-controller metrics of the module docstring from one run's trace.
+
+    A run that failed numerically (``trace["failure"]``) or ended before its horizon has no
+    settling time (None); figures that need t ≥ T_p are None when the run ended before T_p.
+    """
     t, err, tau = trace["t"], trace["error"], trace["tau"]
-    after = t >= t_p - 1e-9
     limit = trace["limit"]
+    complete = not trace["failure"] and t.size == trace.get("steps", t.size)
+    after = t >= t_p - 1e-9
     saturated = np.any(np.abs(tau) >= limit - 1e-9, axis=2)
-    k_tp = int(np.argmin(np.abs(t - t_p)))
     eso = trace["eso"]
+    reached_tp = t.size > 0 and t[-1] >= t_p
+    eso_tp = float(eso[int(np.argmin(np.abs(t - t_p)))]) if reached_tp else math.nan
+    measured = eso[np.isfinite(eso)]
     return {
-        "settling_time_s": settling_time(t, err),
+        "settling_time_s": settling_time(t, err) if complete else None,
         "rmse_after_tp": float(np.sqrt(np.mean(err[after] ** 2))) if after.any() else None,
         "max_error_after_tp": float(err[after].max()) if after.any() else None,
         "final_error": float(err[-1].max()),
         "max_abs_tau": float(np.max(np.abs(tau))),
         "saturated_fraction": float(np.mean(saturated)),
         "saturated_fraction_after_tp": float(np.mean(saturated[after])) if after.any() else None,
+        "saturated_fraction_before_tp": float(np.mean(saturated[~after])) if (~after).any()
+        else None,
         "tau_std_after_tp": float(np.max(np.std(tau[after], axis=0))) if after.sum() > 1 else None,
-        "eso_error_at_tp": float(eso[k_tp]) if t[-1] >= t_p else None,
-        "eso_error_peak": float(np.nanmax(eso)),
+        "eso_error_at_tp": eso_tp if math.isfinite(eso_tp) else None,
+        "eso_error_peak": float(measured.max()) if measured.size else None,
         "constraint_violations": int(np.sum(trace["violations"])),
         "final_cg_error": float(trace["cg_error"][-1]),
         "numerical_failure": trace["failure"],
@@ -136,44 +186,148 @@ def summarize(trace: dict[str, Any], t_p: float) -> dict[str, Any]:
     }
 
 
-def reproduce(quick: bool = False, plots_dir: str | None = None, seed: int = 0) -> dict:
-    """Run the comparison and the T_c sweep; return the JSON-able result (see module docstring).
+# ---------------------------------------------------------------- claims (one start each)
+ESO_CONVERGED_FRACTION = 0.05  # F̃(T_p) below 5 % of its peak over the run (Fig. 10, Remark 5)
+
+
+def settles_within(summary: dict[str, Any], bound: float) -> bool:
+    """The error stays below ``THRESHOLD`` from a time < ``bound`` to the end of the run."""
+    settle = summary["settling_time_s"]
+    return settle is not None and settle < bound
+
+
+def error_below_after_tp(summary: dict[str, Any]) -> bool:
+    """Fig. 6: max over agents and t ≥ T_p of the formation error < ``THRESHOLD``."""
+    worst = summary["max_error_after_tp"]
+    return worst is not None and worst < THRESHOLD and not summary["numerical_failure"]
+
+
+def constraints_kept(summary: dict[str, Any]) -> bool:
+    """Theorem 1 / Fig. 5: x_{i,1} inside the bounds at every step, and the target reached.
+
+    (A vehicle that never moves also stays inside the tube; the claim must fail for it.)
+    """
+    return summary["constraint_violations"] == 0 and error_below_after_tp(summary)
+
+
+def eso_converged(summary: dict[str, Any]) -> bool:
+    """Fig. 10 / Remark 5: ‖F̃‖ at T_p below ``ESO_CONVERGED_FRACTION`` of its run peak."""
+    at_tp, peak = summary["eso_error_at_tp"], summary["eso_error_peak"]
+    return at_tp is not None and peak is not None and at_tp < ESO_CONVERGED_FRACTION * peak
+
+
+HEADLINE_FIGURES = ("settling_time_s", "rmse_after_tp", "max_error_after_tp", "eso_error_at_tp",
+                    "max_abs_tau", "saturated_fraction", "saturated_fraction_after_tp",
+                    "tau_std_after_tp", "constraint_violations")
+
+
+def _starts(starts: Any, quick: bool, seed: int) -> Any:
+    from auv_marl.evaluation.spread import PerturbedStarts
+
+    if starts is not None:
+        return starts
+    return PerturbedStarts(n=2, first_seed=seed) if quick else PerturbedStarts(first_seed=seed)
+
+
+def sweep_steps(t_c: float, dt: float = 0.01) -> int:
+    """Horizon of a sweep run: 2 T_c + ``SWEEP_MARGIN_S`` (the error must *stay* settled)."""
+    return int(round((2.0 * t_c + SWEEP_MARGIN_S) / dt))
+
+
+def reproduce(quick: bool = False, plots_dir: str | None = None, seed: int = 0,
+              starts: Any = None) -> dict:
+    """Run the comparison and the T_c sweep over perturbed starts; return the JSON-able result.
+
+    Every run is repeated from each start of ``starts`` (episode seed s, followers' initial
+    positions moved by a uniform draw of half-width ``starts.jitter``). Per controller and
+    sweep case the result holds the median of each figure (top-level keys, as before),
+    ``result["spread"][figure][case]`` = median/min/max over the starts, and
+    ``result["rates"][claim][case]`` = in how many starts the claim holds
+    (:func:`settles_within` T_p, :func:`error_below_after_tp`, :func:`constraints_kept`,
+    :func:`eso_converged`; ``more_accurate_than_<comparator>``: pt_adrc's RMSE after T_p below
+    the comparator's *from the same start*; ``settles_within_2Tc`` for the sweep).
 
     Args:
         quick: Shortened runs (2 s, for tests); the numbers are then not the paper's claims.
-        plots_dir: If given, error and input plots are written there (matplotlib).
-        seed: Episode seed.
+        plots_dir: If given, error and input plots of the first start are written there.
+        seed: First episode seed when ``starts`` is None.
+        starts: ``PerturbedStarts`` (None: 10 starts from ``seed``, 2 when ``quick``).
 
     """
-    steps = 200 if quick else 4000
-    sweep_steps = 200 if quick else 3000
+    from auv_marl.evaluation.spread import rate, spread
+
+    starts = _starts(starts, quick, seed)
+    seeds = list(starts.seeds)
+    steps = 200 if quick else COMPARISON_STEPS
     t_c = 6.0
     t_p = math.sqrt(2.0) * t_c
-    traces = {name: run(name, steps, seed) for name in CONTROLLERS}
-    per = {name: summarize(tr, t_p) for name, tr in traces.items()}
+    per: dict[str, list[dict]] = {name: [] for name in CONTROLLERS}
+    first_traces: dict[str, Any] = {}
+    reuse: list[Any] = []
+    for s in seeds:
+        for name in CONTROLLERS:
+            tr = run(name, steps, s, jitter=starts.jitter)
+            per[name].append(summarize(tr, t_p))
+            if s == seeds[0]:
+                first_traces[name] = tr
+            if name == "pt_adrc":
+                reuse.append(tr)
     result: dict[str, Any] = {
-        "scenario": SCENARIO, "quick": quick, "seed": seed, "T_c": t_c, "T_p": t_p,
-        "threshold": THRESHOLD, "controllers": per,
+        "scenario": SCENARIO, "quick": quick, "seed": seeds[0], "T_c": t_c, "T_p": t_p,
+        "threshold": THRESHOLD, "steps": steps,
+        "starts": {"n": starts.n, "jitter": starts.jitter, "seeds": seeds},
+        "spread": {}, "rates": {},
     }
+    for key in HEADLINE_FIGURES:
+        result["spread"][key] = {name: spread([r[key] for r in per[name]]) for name in CONTROLLERS}
+    result["controllers"] = {
+        name: {key: result["spread"][key][name]["median"] for key in HEADLINE_FIGURES}
+        | {"numerical_failure": sum(bool(r["numerical_failure"]) for r in per[name])}
+        for name in CONTROLLERS}
     for key in ("settling_time_s", "rmse_after_tp", "max_abs_tau", "saturated_fraction",
-                "constraint_violations", "eso_error_at_tp"):
-        result[key] = {name: per[name][key] for name in CONTROLLERS}
+                "constraint_violations", "eso_error_at_tp", "tau_std_after_tp"):
+        result[key] = {name: result["controllers"][name][key] for name in CONTROLLERS}
+    claims = {"settles_within_T_p": lambda r: settles_within(r, t_p),
+              "error_below_threshold_after_T_p": error_below_after_tp,
+              "constraints_kept": constraints_kept, "eso_converged_at_T_p": eso_converged}
+    for claim, test in claims.items():
+        result["rates"][claim] = {name: rate([test(r) for r in per[name]]) for name in CONTROLLERS}
+    for other in ("adrc", "fixed_time"):
+        pairs = zip(per["pt_adrc"], per[other])
+        result["rates"][f"more_accurate_than_{other}"] = {"pt_adrc": rate(
+            [a["rmse_after_tp"] is not None and b["rmse_after_tp"] is not None
+             and a["rmse_after_tp"] < b["rmse_after_tp"] for a, b in pairs])}
+    result["rates"]["settles_within_2Tc"] = {}
     for key, scale in (("t_c_sweep", 1.0), ("t_c_sweep_fast_td", FAST_TD_SCALE)):
         sweep = {}
         for tc in SWEEP:
-            if scale == 1.0 and tc == t_c and not quick and sweep_steps <= steps:
-                tr = traces["pt_adrc"]
-            else:
-                tr = run("pt_adrc", sweep_steps, seed, t_c=tc, td=TDGains().time_scaled(scale))
-            settle = settling_time(tr["t"], tr["error"])
-            sweep[str(tc)] = {"T_c": tc, "td_time_scale": scale, "settling_time_s": settle,
-                              "bound_2Tc": 2 * tc,
-                              "within_bound": settle is not None and settle < 2 * tc,
-                              "max_abs_tau": float(np.max(np.abs(tr["tau"]))),
-                              "constraint_violations": int(np.sum(tr["violations"]))}
+            n_steps = 200 if quick else sweep_steps(tc)
+            case = f"{key}:{tc:g}"
+            rows = []
+            for k, s in enumerate(seeds):
+                if scale == DEFAULT_TD_SCALE and tc == t_c and not quick and n_steps <= steps:
+                    tr = reuse[k]  # the comparison run is this case, only longer
+                else:
+                    tr = run("pt_adrc", n_steps, s, jitter=starts.jitter, t_c=tc,
+                             td=TDGains().time_scaled(scale))
+                rows.append(summarize(tr, math.sqrt(2.0) * tc))
+            settle = spread([r["settling_time_s"] for r in rows])
+            within = rate([settles_within(r, 2 * tc) for r in rows])
+            for fig in HEADLINE_FIGURES:
+                result["spread"].setdefault(f"sweep_{fig}", {})[case] = spread(
+                    [r[fig] for r in rows])
+            result["rates"]["settles_within_2Tc"][case] = within
+            sweep[str(tc)] = {"T_c": tc, "td_time_scale": scale,
+                              "settling_time_s": settle["median"], "bound_2Tc": 2 * tc,
+                              "within_bound": within["fraction"] >= CLAIM_FRACTION,
+                              "within_bound_rate": within,
+                              "max_abs_tau": max(r["max_abs_tau"] for r in rows),
+                              "constraint_violations": sum(r["constraint_violations"]
+                                                           for r in rows),
+                              "horizon_s": n_steps * 0.01}
         result[key] = sweep
     if plots_dir is not None:
-        _plots(traces, t_p, plots_dir)
+        _plots(first_traces, t_p, plots_dir)
     return json.loads(json.dumps(result))
 
 
@@ -214,28 +368,45 @@ def _fmt(value: Any, spec: str = ".4g", none: str = "n/a") -> str:
 
 
 def format_report(result: dict) -> str:
-    """Return the printed tables of :func:`reproduce`."""
+    """Return the printed tables of :func:`reproduce`: median [min–max] over the starts."""
+    from auv_marl.evaluation.spread import format_spread
+
+    st = result["starts"]
     lines = [f"PT-ADRC reproduction ({result['scenario']}, T_c = {result['T_c']} s, "
-             f"T_p = {result['T_p']:.3f} s, threshold {result['threshold']} m"
-             + (", QUICK" if result["quick"] else "") + ")", ""]
-    cols = ("settling_time_s", "rmse_after_tp", "max_error_after_tp", "max_abs_tau",
-            "saturated_fraction", "eso_error_at_tp", "constraint_violations",
-            "numerical_failure")
-    heads = ("settle[s]", "RMSE>Tp[m]", "max>Tp[m]", "max|tau|", "sat.frac", "ESO@Tp",
-             "violations", "failure")
-    lines.append(f"{'controller':<12}" + "".join(f"{h:>12}" for h in heads))
-    for name, row in result["controllers"].items():
-        cells = [_fmt(row[c], none="never" if c == "settling_time_s" else "n/a") for c in cols]
-        lines.append(f"{name:<12}" + "".join(f"{c:>12}" for c in cells))
+             f"T_p = {result['T_p']:.3f} s, threshold {result['threshold']} m, "
+             f"{st['n']} starts from seed {st['seeds'][0]}, jitter {st['jitter']:g} m, "
+             f"{result['steps'] * 0.01:g} s runs" + (", QUICK" if result["quick"] else "")
+             + ")", "", "Per controller: median [min–max] over the starts"]
+    figures = (("settling_time_s", "settling time [s]"), ("rmse_after_tp", "RMSE after T_p [m]"),
+               ("max_error_after_tp", "max error after T_p [m]"),
+               ("eso_error_at_tp", "ESO error |F~| at T_p"), ("max_abs_tau", "max |tau|"),
+               ("saturated_fraction", "saturated fraction"),
+               ("saturated_fraction_after_tp", "saturated fraction after T_p"),
+               ("tau_std_after_tp", "tau std after T_p (max comp.)"),
+               ("constraint_violations", "constraint violations"))
+    names = [n for n in CONTROLLERS if n in result["controllers"]]
+    lines.append(f"{'figure':<31}" + "".join(f"  {n:>29}" for n in names))
+    for key, label in figures:
+        cells = [format_spread(result["spread"][key][n], ".3g") for n in names]
+        lines.append(f"{label:<31}" + "".join(f"  {c:>29}" for c in cells))
+    lines += ["", "Claims: starts in which they hold"]
+    for claim, per in result["rates"].items():
+        if claim == "settles_within_2Tc":
+            continue
+        cells = ", ".join(f"{n} {r['holds']}/{r['n']}" for n, r in per.items())
+        lines.append(f"  {claim:<34} {cells}")
     for key, title in (("t_c_sweep", "Table 4 FxTD"),
                        ("t_c_sweep_fast_td", "FxTD time-scaled x{scale:g}")):
-        rows = list(result[key].values())
+        rows = sorted(result[key].values(), key=lambda row: row["T_c"])
         lines += ["", f"T_c sweep (pt_adrc, {title.format(scale=rows[0]['td_time_scale'])}): "
                   "settling time vs. bound 2 T_c"]
-        lines.append(f"{'T_c[s]':>8}{'settle[s]':>12}{'2T_c[s]':>10}{'ok':>6}"
-                     f"{'max|tau|':>10}{'violations':>12}")
+        lines.append(f"{'T_c[s]':>8}{'settle[s] median [min–max]':>40}{'2T_c[s]':>9}"
+                     f"{'< 2T_c':>9}{'max|tau|':>10}{'violations':>12}{'horizon[s]':>12}")
         for row in rows:
-            lines.append(f"{row['T_c']:>8.3g}{_fmt(row['settling_time_s'], none='never'):>12}"
-                         f"{row['bound_2Tc']:>10.3g}{'yes' if row['within_bound'] else 'no':>6}"
-                         f"{row['max_abs_tau']:>10.4g}{row['constraint_violations']:>12}")
+            case = f"{key}:{row['T_c']:g}"
+            settle = format_spread(result["spread"]["sweep_settling_time_s"][case], ".3g")
+            r = row["within_bound_rate"]
+            lines.append(f"{row['T_c']:>8.3g}{settle:>40}{row['bound_2Tc']:>9.3g}"
+                         f"{str(r['holds']) + '/' + str(r['n']):>9}{row['max_abs_tau']:>10.4g}"
+                         f"{row['constraint_violations']:>12}{row['horizon_s']:>12.3g}")
     return "\n".join(lines)

@@ -212,3 +212,49 @@ def test_ads_bounded_under_saturation_and_decays_without():
         ads.update(np.zeros(3), np.zeros(3), 0.01)
         t += 0.01
     assert t < 2 * 6.0
+
+
+def test_ads_switching_term_keeps_varpi_on_the_sigma_sphere_under_deep_saturation():
+    """Eq. (21)–(22) with ‖Δτ‖ ~ 10⁴ (τ_c ≫ 200): φ drives ‖ϖ‖ down to σ and switches off
+    there, so ‖ϖ‖ ≈ σ and ϖ keeps the sign of Δτ. (A forward-Euler step of φ overshoots
+    through the origin: ϖ flips sign and grows to ~10⁴.)"""
+    inv_m = 1 / np.array([47.5, 13.5, 13.5])
+    sigma = 20.0
+    ads = AuxiliarySystem(1.0, sigma, pt_gain(H, 6.0, 1.0, 9.0), H, 1.0, 9.0, inv_m)
+    delta = np.array([-4.0e4, 3.0e3, -1.0e4])
+    for _ in range(300):
+        ads.update(delta, np.array([-50.0, 10.0, -5.0]), 0.01)
+        assert np.linalg.norm(ads.state) == pytest.approx(sigma, rel=1e-9)
+    assert np.all(np.sign(ads.state) == np.sign(delta))
+
+
+def test_ads_split_step_matches_a_fine_reference_where_euler_is_accurate():
+    """‖Δτ‖ ≈ 600: ϖ crosses σ and φ holds it there; the split scheme of ``ads.py`` agrees
+    with a 250× finer forward-Euler solution of eq. (21)."""
+    inv_m = 1 / np.array([47.5, 13.5, 13.5])
+    args = (1.0, 20.0, pt_gain(H, 6.0, 1.0, 9.0), H, 1.0, 9.0, inv_m)
+    ads, fine_step = AuxiliarySystem(*args), AuxiliarySystem(*args)
+    delta, e2 = np.array([-500.0, 300.0, 100.0]), np.array([1.0, -1.0, 0.5])
+    x = np.zeros(3)
+    for _ in range(25):  # 0.25 s, crossing the σ sphere
+        ads.update(delta, e2, 0.01)
+        for _ in range(500):  # plain Euler of eq. (21) with h = 20 µs
+            x = x + 2e-5 * fine_step.rate(x, delta, e2)
+    chatter = 2e-5 * (0.5 * delta @ delta + e2 @ (inv_m * delta)) / 20.0  # one fine φ step
+    assert np.linalg.norm(x) == pytest.approx(20.0, abs=1.5 * chatter)  # held on the σ sphere
+    assert np.linalg.norm(ads.state) == pytest.approx(20.0, rel=1e-9)
+    np.testing.assert_allclose(ads.state, x, rtol=0.02, atol=1.5 * chatter)
+
+
+def test_fxtd_stays_finite_and_converges_after_a_large_jump():
+    """A jump of α by 500 (fast TD ×4): the fixed 2.5 ms Euler step diverges (overflow) for
+    |φ₁ − α| ≳ 10²; the shortened sub-steps follow the continuous TD, which converges."""
+    td = FixedTimeTD(TDGains().time_scaled(4.0))
+    td.reset(np.zeros(3))
+    target = np.array([500.0, -200.0, 1.0])
+    for _ in range(300):  # 3 s
+        phi1, phi2 = td.update(target, 0.01)
+        assert np.all(np.isfinite(phi1)) and np.all(np.isfinite(phi2))
+    assert np.max(np.abs(phi1 - target)) < 0.05
+    with pytest.raises(FloatingPointError, match="non-finite"):
+        td.update(np.array([np.nan, 0.0, 0.0]), 0.01)

@@ -1,8 +1,16 @@
-"""Closed-loop checks of the PT-ADRC policies on the paper scenario (SPEC §3, issue 5).
+"""Closed-loop claims of PT-ADRC (Yao et al., JMSE 2025, 13, 1607) as rates over perturbed starts.
 
-A shortened run (10 s, T_c = 6 s, T_p = 6√2 ≈ 8.49 s) of ``pt_adrc`` on
-``pt_adrc_spiral_dive`` must show the paper's claims; the zero policy must fail the same
-assertions. Comparators and the T_c sweep run longer and are marked ``slow``.
+``pt_adrc`` (default FxTD: Table 4's ×4, Remark 5) on ``pt_adrc_spiral_dive`` (T_c = 6 s,
+T_p = 6√2 ≈ 8.49 s, 10 s runs) from 10 perturbed starts (episode seeds 0–9, followers'
+initial positions moved by ≤ 1 µm): a saturated closed loop amplifies last-bit
+floating-point differences, so a claim is stated as "holds in at least ``MIN_HOLDS`` of the
+10 starts", never on one trajectory. The ``zero`` policy, measured the same way, must fail
+every rate test (negative control).
+
+The margins behind ``MIN_HOLDS`` = 9 are in docs/baselines/pt_adrc.md ("Rates over perturbed
+starts"): settling times cluster well before T_p, the error after T_p and the ESO error at
+T_p well below their thresholds, so one miss in ten is already far outside what was measured.
+Comparators and the T_c sweep run longer and are marked ``slow``.
 """
 
 import math
@@ -13,83 +21,93 @@ import pytest
 import auv_marl
 from auv_marl.baselines.policy import make_policy
 from auv_marl.baselines.pt_adrc import policy as _registered  # noqa: F401
-from auv_marl.evaluation.reproduce_pt_adrc import run, settling_time, summarize
+from auv_marl.evaluation.reproduce_pt_adrc import (
+    COMPARISON_STEPS,
+    FAST_TD_SCALE,
+    constraints_kept,
+    error_below_after_tp,
+    eso_converged,
+    run,
+    settles_within,
+    summarize,
+    sweep_steps,
+)
+from auv_marl.evaluation.spread import PerturbedStarts, rate
 
 T_C = 6.0
 T_P = math.sqrt(2.0) * T_C
-STEPS = 1000  # 10 s
-THRESHOLD = 0.01  # paper Fig. 6: formation error < 0.01 after T_p
+STEPS = 1000  # 10 s: T_p plus a 1.5 s window in which the error must stay < 0.01
+STARTS = PerturbedStarts(n=10, jitter=1e-6)
+MIN_HOLDS = 9  # of 10 (see the module docstring)
+
+
+def _summaries(policy: str, steps: int = STEPS, t_p: float = T_P, **params) -> list[dict]:
+    return [summarize(run(policy, steps, seed=s, jitter=STARTS.jitter, **params), t_p)
+            for s in STARTS.seeds]
 
 
 @pytest.fixture(scope="module")
-def pt_trace():
-    return run("pt_adrc", STEPS, seed=0)
+def pt_runs():
+    return _summaries("pt_adrc")
 
 
 @pytest.fixture(scope="module")
-def zero_trace():
-    """The same measurement with τ ≡ 0 (``zero`` policy has no ``ell``/``bounds``)."""
-    from auv_marl.baselines.pt_adrc.utabf import SinusoidalBounds
-    from auv_marl.baselines.pt_adrc.virtual_point import virtual_point
-
-    env = auv_marl.make_env("pt_adrc_spiral_dive", max_steps=STEPS)
-    env.reset(seed=0)
-    policy = make_policy("zero")
-    policy.reset(env, 0)
-    bounds, t_list, err, viol = SinusoidalBounds(), [], [], 0
-    for _ in range(STEPS):
-        env.step(policy.act(env.local_views()))
-        state = env.core_state
-        t = state.step * env.spec_core.dt
-        x1 = np.array([virtual_point(r, 2.0) for r in state.groups[0]])
-        x1 = x1 - env.spec_core.formation.offsets(t, 0.0, np)
-        t_list.append(t)
-        err.append(np.linalg.norm(x1 - state.leader[:3], axis=1))
-        viol += int(np.sum(np.any(bounds.violated(x1, t), axis=1)))
-    return {"t": np.array(t_list), "error": np.array(err), "violations": viol}
+def zero_runs():
+    """The same measurement with τ ≡ 0 (measured with PT-ADRC's ℓ and output bounds)."""
+    return _summaries("zero")
 
 
-def _converged_after_tp(trace) -> bool:
-    after = trace["t"] >= T_P
-    return bool(np.all(trace["error"][after] < THRESHOLD))
+def _rate(summaries, claim) -> dict:
+    return rate([claim(s) for s in summaries])
 
 
-def test_formation_error_below_001_after_tp(pt_trace, zero_trace):
-    assert _converged_after_tp(pt_trace), (
-        f"max error after T_p: {pt_trace['error'][pt_trace['t'] >= T_P].max():.4f}")
-    settle = settling_time(pt_trace["t"], pt_trace["error"])
-    assert settle is not None and settle < T_P < 2 * T_C
-    assert not _converged_after_tp(zero_trace)
+def _assert_rate(pt_runs, zero_runs, claim, name):
+    got, control = _rate(pt_runs, claim), _rate(zero_runs, claim)
+    assert got["holds"] >= MIN_HOLDS, f"{name}: pt_adrc {got}"
+    assert control["holds"] < MIN_HOLDS, f"{name}: the zero policy passes too ({control})"
 
 
-def test_inputs_within_saturation_and_ads_keeps_loop_stable(pt_trace):
-    limit = pt_trace["limit"]
-    tau = pt_trace["tau"]
-    assert np.all(np.abs(tau) <= limit + 1e-9)
-    saturated = np.any(np.abs(tau) >= limit - 1e-9, axis=2)
-    early = pt_trace["t"] < T_P
-    assert saturated[early].mean() > 0.2, "the run should exercise saturation before T_p"
-    assert not pt_trace["failure"]
-    assert np.all(np.isfinite(pt_trace["error"]))
-    assert saturated[~early].mean() < 0.05  # no longer saturated once converged
+def test_settles_within_tp(pt_runs, zero_runs):
+    """Fig. 6 / Theorem 1: the formation error stays < 0.01 m from a time < T_p = 6√2 s."""
+    _assert_rate(pt_runs, zero_runs, lambda s: settles_within(s, T_P), "settles within T_p")
 
 
-def test_output_constraints_never_violated(pt_trace, zero_trace):
-    """Tracks inside the time-varying tube; the counter itself detects an outside point."""
+def test_formation_error_below_001_after_tp(pt_runs, zero_runs):
+    """Fig. 6: max over agents and t ∈ [T_p, 10 s] of the formation error < 0.01 m."""
+    _assert_rate(pt_runs, zero_runs, error_below_after_tp, "error < 0.01 after T_p")
+
+
+def test_output_constraints_never_violated(pt_runs, zero_runs):
+    """Theorem 1 / Fig. 5: inside the time-varying tube at every step (and converged)."""
+    _assert_rate(pt_runs, zero_runs, constraints_kept, "constraints kept")
+    assert all(s["constraint_violations"] == 0 for s in pt_runs)  # the tube itself: all starts
+
+
+def test_counter_detects_a_point_outside_the_tube():
     from auv_marl.baselines.pt_adrc.utabf import SinusoidalBounds
 
-    assert int(np.sum(pt_trace["violations"])) == 0 and _converged_after_tp(pt_trace)
-    assert not (zero_trace["violations"] == 0 and _converged_after_tp(zero_trace))
     bounds = SinusoidalBounds()
     lower, upper = bounds.interval(5.0)
     assert np.all(bounds.violated(np.array([upper + 0.01]), 5.0))
     assert not np.any(bounds.violated(np.array([(lower + upper) / 2]), 5.0))
 
 
-def test_eso_converged_before_tp(pt_trace):
-    summary = summarize(pt_trace, T_P)
-    assert summary["eso_error_at_tp"] < 0.05 * summary["eso_error_peak"]
-    assert summary["eso_error_at_tp"] < 1.0  # [m/s², rad/s²]; ~0.5 measured (K₀ sign ripple)
+def test_eso_converged_before_tp(pt_runs, zero_runs):
+    """Fig. 10 / Remark 5: ‖F̂ − F‖ at T_p below 5 % of its peak over the run."""
+    _assert_rate(pt_runs, zero_runs, eso_converged, "ESO converged at T_p")
+
+
+def test_inputs_within_saturation_and_ads_keeps_loop_stable(pt_runs, zero_runs):
+    """|τ| ≤ 200 always; saturated early (the ADS is exercised); no numerical failure; the
+    saturation has ended after T_p (rate, like the convergence it follows)."""
+    assert all(s["max_abs_tau"] <= 200.0 + 1e-9 for s in pt_runs)
+    assert all(not s["numerical_failure"] for s in pt_runs), [s["numerical_failure"]
+                                                              for s in pt_runs]
+
+    def exercised_then_released(s):
+        return s["saturated_fraction_before_tp"] > 0.2 and s["saturated_fraction_after_tp"] < 0.05
+
+    _assert_rate(pt_runs, zero_runs, exercised_then_released, "saturated, then released")
 
 
 def test_reset_rejects_uncontrollable_scenarios():
@@ -111,21 +129,65 @@ def test_reset_rejects_uncontrollable_scenarios():
 
 
 @pytest.mark.slow
-def test_proposed_more_accurate_than_comparators(pt_trace):
-    rmse = {"pt_adrc": summarize(pt_trace, T_P)["rmse_after_tp"]}
-    for name in ("adrc", "fixed_time"):
-        rmse[name] = summarize(run(name, STEPS, seed=0), T_P)["rmse_after_tp"]
-    assert rmse["pt_adrc"] < rmse["adrc"] and rmse["pt_adrc"] < rmse["fixed_time"], rmse
+def test_proposed_more_accurate_than_comparators():
+    """Figs. 7–8: pt_adrc's RMSE after T_p below each comparator's, paired per start (the
+    reproduction's 20 s runs; the same FxTD for all three). Reproduced as a rate with a small
+    margin (docs/baselines/pt_adrc.md: ≈ 1.3× against ADRC in 10 of 10 starts, ≈ 1.1×
+    against fixed-time in 8 of 10), so the levels are per comparator: at the measured
+    rates the chance of falling below them is ≈ 1 %."""
+    pt = _summaries("pt_adrc", COMPARISON_STEPS)
+    for name, least in (("adrc", 7), ("fixed_time", 5)):
+        other = _summaries(name, COMPARISON_STEPS)
+        better = rate([a["rmse_after_tp"] < b["rmse_after_tp"] for a, b in zip(pt, other)])
+        assert better["holds"] >= least, (name, better)
 
 
-@pytest.mark.parametrize("t_c, steps", [(3.0, 700),
-                                         pytest.param(12.0, 3000, marks=pytest.mark.slow)])
-def test_settling_within_2tc_with_a_fast_enough_td(t_c, steps):
-    """Theorem 1's T_p < 2T_c for T_c = 3 and 12 once T_td < T_p (Remark 5): FxTD ×4."""
+@pytest.mark.slow
+def test_settling_within_2tc_at_tc_12_with_a_fast_enough_td():
+    """Theorem 1's T_p < 2T_c for T_c = 12 once T_td < T_p (Remark 5: the FxTD ×4)."""
     from auv_marl.baselines.pt_adrc.observers import TDGains
-    from auv_marl.evaluation.reproduce_pt_adrc import FAST_TD_SCALE
 
-    tr = run("pt_adrc", steps, seed=0, t_c=t_c, td=TDGains().time_scaled(FAST_TD_SCALE))
-    settle = settling_time(tr["t"], tr["error"])
-    assert settle is not None and settle < 2 * t_c, settle
-    assert np.max(np.abs(tr["tau"])) <= 200.0 + 1e-9
+    t_c = 12.0
+    rows = _summaries("pt_adrc", sweep_steps(t_c), math.sqrt(2.0) * t_c, t_c=t_c,
+                      td=TDGains().time_scaled(FAST_TD_SCALE))
+    within = rate([settles_within(s, 2 * t_c) for s in rows])
+    assert within["holds"] >= MIN_HOLDS, within
+    assert all(s["max_abs_tau"] <= 200.0 + 1e-9 for s in rows)
+
+
+@pytest.mark.slow
+def test_tc_3_bound_is_not_met_under_saturation():
+    """T_c = 3 (FxTD ×4): the bound 2T_c = 6 s is *not* reproduced (a non-reproduced claim,
+    stated as a rate). Remark 6: a small T_c raises the gains of (14), (25) until the ±200
+    actuators cannot follow; with k doubled the last agents of the chain stay in a saturated
+    surge limit cycle past 6 s (docs/baselines/pt_adrc.md). Asserted: it settles before 2T_c
+    in fewer than half of the starts, but it does settle within the 12 s run in ≥ 9 of 10."""
+    from auv_marl.baselines.pt_adrc.observers import TDGains
+
+    t_c = 3.0
+    rows = _summaries("pt_adrc", sweep_steps(t_c), math.sqrt(2.0) * t_c, t_c=t_c,
+                      td=TDGains().time_scaled(FAST_TD_SCALE))
+    within = rate([settles_within(s, 2 * t_c) for s in rows])
+    assert within["holds"] < 5, within
+    settled = rate([settles_within(s, sweep_steps(t_c) * 0.01) for s in rows])
+    assert settled["holds"] >= MIN_HOLDS, settled
+    assert all(not s["numerical_failure"] for s in rows)
+
+
+@pytest.mark.slow
+def test_reproduce_reports_spread_and_rates_per_start():
+    from auv_marl.evaluation.reproduce_pt_adrc import HEADLINE_FIGURES, format_report, reproduce
+
+    result = reproduce(quick=True, starts=PerturbedStarts(n=2, jitter=1e-6, first_seed=3))
+    assert result["starts"]["seeds"] == [3, 4]
+    for figure in HEADLINE_FIGURES:
+        for name in ("pt_adrc", "adrc", "fixed_time"):
+            entry = result["spread"][figure][name]
+            assert entry["n"] == 2 and len(entry["values"]) == 2
+            assert result["controllers"][name][figure] == entry["median"]
+    for per in result["rates"].values():
+        assert all(r["n"] == 2 for r in per.values())
+    assert set(result["rates"]["settles_within_2Tc"]) == {
+        f"{key}:{tc:g}" for key in ("t_c_sweep", "t_c_sweep_fast_td") for tc in (3, 6, 12)}
+    text = format_report(result)
+    assert "median [min–max]" in text and "settles_within_T_p" in text

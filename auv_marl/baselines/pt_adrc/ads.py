@@ -1,4 +1,4 @@
-"""Predefined-time auxiliary dynamic system for input saturation (ADS, SPEC §3, eq. (21)–(22)).
+"""Predefined-time auxiliary dynamic system (ADS) for input saturation (Yao et al., eq. (21)–(22)).
 
 With Δτ = τ − τ_c (applied minus commanded input, zero when unsaturated):
 
@@ -9,7 +9,19 @@ With Δτ = τ − τ_c (applied minus commanded input, zero when unsaturated):
 (k_pt = π/(h T_c √(β₁β₂)); signs reconstructed so that ϖᵀφ cancels the cross term
 e₂ᵀ M̄⁻¹ Δτ in V̇₂ of eq. (23) when ‖ϖ‖ ≥ σ). ϖ enters the command law (25) as +κ_S ϖ: when
 the command saturates high, Δτ < 0 drives ϖ < 0 and pulls the command back (anti-windup).
-Forward Euler with ``substeps`` sub-steps, Δτ and e₂ held.
+**Discretization.** Δτ and e₂ are held over the control step (zero-order hold), split into
+``substeps`` sub-steps. Per sub-step the non-switching part −κ₂ϖ + Δτ − W(ϖ) is advanced by
+forward Euler and the switching term φ by its *exact* flow: with c = e₂ᵀM̄⁻¹Δτ + ½‖Δτ‖²
+held, ϖ̇ = −φ(ϖ) = −c ϖ/‖ϖ‖² keeps the direction of ϖ and changes ‖ϖ‖² at the constant
+rate −2c, and it stops at the sphere ‖ϖ‖ = σ where φ switches off (eq. (22)); so
+
+    ‖ϖ‖² ← max(‖ϖ‖² − 2 c h, σ²)   (direction kept; only while ‖ϖ‖ ≥ σ).
+
+φ is stiff: under heavy saturation c/‖ϖ‖ ≫ 1/h (‖Δτ‖ ~ 10⁴ gives a rate ~ 10⁶ at ‖ϖ‖ = σ),
+and a forward-Euler step of it overshoots through the origin, flipping the sign of ϖ and
+growing ‖ϖ‖ without bound — the opposite of the bounded ϖ that the analysis of eq. (23)
+(case ‖ϖ‖ ≥ σ) and Remark 4 rely on. The exact flow keeps ϖ, and thus the κ_S ϖ term of
+eq. (25), bounded (‖ϖ‖ ≈ σ while deeply saturated).
 """
 
 from __future__ import annotations
@@ -58,8 +70,20 @@ class AuxiliarySystem:
         return -self.kappa2 * varpi - phi + delta_tau - w
 
     def update(self, delta_tau: np.ndarray, e2: np.ndarray, dt: float) -> np.ndarray:
-        """Advance ϖ by ``dt``; return the new ϖ."""
+        """Advance ϖ by ``dt`` (split scheme of the module docstring); return the new ϖ."""
         h = dt / self.substeps
+        delta_tau = np.asarray(delta_tau, dtype=float)
+        coupling = (float(np.asarray(e2, float) @ (self.inv_mass * delta_tau))
+                    + 0.5 * float(delta_tau @ delta_tau))
+        sigma2 = self.sigma**2
         for _ in range(self.substeps):
-            self.state = self.state + h * self.rate(self.state, delta_tau, e2)
+            varpi = self.state
+            smooth = (-self.kappa2 * varpi + delta_tau
+                      - self.pt_gain * pt_term(varpi, self.h, self.beta1, self.beta2))
+            varpi = varpi + h * smooth
+            norm2 = float(varpi @ varpi)
+            if norm2 >= sigma2:  # exact flow of −φ: ‖ϖ‖² moves at −2c, down to σ² at most
+                target = max(norm2 - 2.0 * coupling * h, sigma2)
+                varpi = varpi * np.sqrt(target / norm2)
+            self.state = varpi
         return self.state.copy()

@@ -1,4 +1,4 @@
-"""Fixed-time tracking differentiator and fixed-time extended state observer (SPEC §3).
+"""Fixed-time tracking differentiator and fixed-time ESO (Yao et al., JMSE 2025, eqs. (20), (24)).
 
 FxTD, eq. (20) (signs reconstructed as the standard fixed-time TD):
 
@@ -14,6 +14,14 @@ FxESO, eq. (24), for x₂ = ν̄ with ẋ₂ = F + M̄⁻¹ τ̄ (F: lumped unkn
 
 (the printed "F_i" in the first line is F̂_i; signs reconstructed). Both are discretized by
 forward Euler with ``substeps`` sub-steps per control step, the input held (zero-order hold).
+
+**FxTD step size.** The q-terms (q₁ = 5/3, q₂ = 7/3 > 1) that give the TD its fixed-time
+convergence from *large* errors are stiff there: the local rate of the error dynamics is
+about λ₂q₁|e|^{q₁−1} + (λ₄q₂|e|^{q₂−1})^{1/2}, which exceeds the stability limit 2/h of a
+fixed Euler step once |φ₁ − α| reaches ~10² (Table 4 TD ×4, h = 2.5 ms), and the discrete TD
+then diverges (overflow) where the continuous one converges. :meth:`FixedTimeTD.update`
+therefore shortens the sub-step so that h·rate ≤ ``TD_STEP_RATE`` (it equals the fixed
+``dt/substeps`` whenever the error is moderate, i.e. the scheme is unchanged there).
 """
 
 from __future__ import annotations
@@ -23,6 +31,9 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from auv_marl.baselines.pt_adrc.terms import sig
+
+TD_STEP_RATE = 0.5  # largest h × local rate of an FxTD sub-step (see the module docstring)
+TD_MAX_SUBSTEPS = 10_000  # per control step; only reached by a diverging input α
 
 
 @dataclass(frozen=True)
@@ -73,16 +84,46 @@ class FixedTimeTD:
         self.phi1 = np.array(alpha, dtype=float)
         self.phi2 = np.zeros_like(self.phi1)
 
-    def update(self, alpha: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-        """Advance by ``dt`` with α held; return (φ₁, φ₂) ≈ (α, α̇)."""
+    def _rate(self, err: np.ndarray) -> float:
+        """Local rate [1/s] of the q-terms at error ``err`` (see the module docstring)."""
         g = self.gains
-        h = dt / self.substeps
-        for _ in range(self.substeps):
+        mag = float(np.max(np.abs(err)))
+        if mag == 0.0:
+            return 0.0
+        return (g.lam2 * g.q1 * mag ** (g.q1 - 1.0)
+                + np.sqrt(g.lam4 * g.q2 * mag ** (g.q2 - 1.0)))
+
+    def update(self, alpha: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """Advance by ``dt`` with α held; return (φ₁, φ₂) ≈ (α, α̇).
+
+        Euler sub-steps of ``dt/substeps``, shortened where the error is large so that
+        h·rate ≤ ``TD_STEP_RATE`` (module docstring).
+
+        Raises:
+            FloatingPointError: if α or the TD state is not finite, or the step needs more
+                than ``TD_MAX_SUBSTEPS`` sub-steps.
+
+        """
+        g = self.gains
+        alpha = np.asarray(alpha, dtype=float)
+        if not (np.all(np.isfinite(alpha)) and np.all(np.isfinite(self.phi1))
+                and np.all(np.isfinite(self.phi2))):
+            raise FloatingPointError(f"FxTD: non-finite input α = {alpha} or state")
+        base = dt / self.substeps
+        left, count = dt, 0
+        while left > 1e-12 * dt:
             err = self.phi1 - alpha
+            rate = self._rate(err)
+            h = min(base, left, TD_STEP_RATE / rate if rate > 0.0 else base)
             d1 = -g.lam1 * sig(err, g.p1) - g.lam2 * sig(err, g.q1) + self.phi2
             d2 = -g.lam3 * sig(err, g.p2) - g.lam4 * sig(err, g.q2)
             self.phi1 = self.phi1 + h * d1
             self.phi2 = self.phi2 + h * d2
+            left -= h
+            count += 1
+            if count > TD_MAX_SUBSTEPS:
+                raise FloatingPointError(f"FxTD: more than {TD_MAX_SUBSTEPS} sub-steps "
+                                         f"(|φ₁ − α| = {np.max(np.abs(err)):.3g})")
         return self.phi1.copy(), self.phi2.copy()
 
 

@@ -26,6 +26,16 @@ from auv_marl.baselines.pt_adrc.terms import pt_gain
 from auv_marl.baselines.pt_adrc.utabf import SinusoidalBounds
 from auv_marl.baselines.pt_adrc.virtual_point import virtual_point
 
+DEFAULT_TD_SCALE = 4.0
+"""Default FxTD: Table 4's on a clock 4× faster (``TDGains().time_scaled(4)``).
+
+Remark 5 of the paper requires the FxTD to converge before the formation error
+(T_td < T_p) "by regulating the parameters". Table 4's TD is too slow for this loop: its
+α̇ estimate φ₂ lags the saturated transient, and whether the error settles before T_p then
+depends on the start (measurements: docs/baselines/pt_adrc.md). The same TD is used by the
+comparators; ``td=TDGains()`` gives the printed Table 4 TD.
+"""
+
 VARIANTS = ("pt_adrc", "fixed_time", "adrc")
 
 
@@ -46,7 +56,7 @@ class PTADRCFamily:
         kappa_s: κ_S (0.1).
         ads_kappa2: κ₂ (1).
         ads_sigma: σ (20).
-        td: FxTD gains.
+        td: FxTD gains (None: Table 4's time-scaled by ``DEFAULT_TD_SCALE``, see there).
         eso: FxESO gains.
 
     """
@@ -69,7 +79,7 @@ class PTADRCFamily:
         self.kappa3 = (14.0 if adrc else 4.0) if kappa3 is None else kappa3
         self.h, self.beta1, self.beta2, self.epsilon1 = h, beta1, beta2, epsilon1
         self.kappa_s, self.ads_kappa2, self.ads_sigma = kappa_s, ads_kappa2, ads_sigma
-        self.td_gains = TDGains() if td is None else td
+        self.td_gains = TDGains().time_scaled(DEFAULT_TD_SCALE) if td is None else td
         self.eso_gains = ESOGains() if eso is None else eso
         self._agents: dict[str, AgentController] = {}
         self._transmissions = 0
