@@ -1,4 +1,4 @@
-"""Unit tests of the PT-ADRC blocks (SPEC §3): eqs. (3)–(4), (6)–(7), (10)–(11), (14)–(15),
+"""Unit tests of the PT-ADRC blocks ([PT-ADRC]): eqs. (3)–(4), (6)–(7), (10)–(11), (14)–(15),
 (20), (21)–(22), (24), and Lemma 2's predefined-time bound on a scalar error."""
 
 import math
@@ -90,7 +90,7 @@ def test_virtual_point_and_eq4_match_the_auv5_kinematics():
         np.testing.assert_allclose(rate_eq4, fd, atol=1e-4)
         np.testing.assert_allclose(virtual_point_rate(state[:5], eta_dot, ell), rate_eq4,
                                    atol=1e-12)
-    # z up, θ nose-down: a nose-down vehicle's virtual point is below its centre (SPEC §3)
+    # z up, θ nose-down: a nose-down vehicle's virtual point is below its centre ([PT-ADRC])
     assert virtual_point(np.array([0, 0, 0, 0.3, 0.0]), 1.0)[2] < 0
 
 

@@ -1,4 +1,4 @@
-"""PT-ADRC (SPEC §3): predefined-time formation control of underactuated 5-DOF AUVs.
+"""PT-ADRC ([PT-ADRC]): predefined-time formation control of underactuated 5-DOF AUVs.
 
 Components (each small and tested): :mod:`.virtual_point` (eq. (3)–(4)), :mod:`.utabf`
 (eq. (6)–(9)), :mod:`.formation_error` (eq. (10)–(11)), :mod:`.terms` (eq. (15) and the

@@ -1,4 +1,4 @@
-"""One agent's PT-ADRC controller: the blocks of SPEC §3 wired for one step.
+"""One agent's PT-ADRC controller: the blocks of [PT-ADRC] wired for one step.
 
 Per step (time t, own state, held neighbour messages):
 

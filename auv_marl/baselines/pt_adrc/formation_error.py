@@ -1,4 +1,4 @@
-"""Distributed formation error over the graph with leader pinning (SPEC §3, eq. (10)–(11)).
+"""Distributed formation error over the graph with leader pinning ([PT-ADRC], eq. (10)–(11)).
 
 With S_j the UTABF image of x_{j,1} = η̄_j − δ_j (node 0: the virtual leader, η̄_0 = p_0,
 δ_0 = 0) and Ṡ_j = Γ_j ẋ_{j,1} + ρ_j, eq. (10) and its derivative (11) are

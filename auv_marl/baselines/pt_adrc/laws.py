@@ -1,4 +1,4 @@
-"""Virtual law (14) and command law (25) of PT-ADRC, and the two comparators (SPEC §3).
+"""Virtual law (14) and command law (25) of PT-ADRC, and the two comparators ([PT-ADRC]).
 
 One parametrization covers the three controllers of the paper's §4:
 

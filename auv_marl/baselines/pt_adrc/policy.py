@@ -1,4 +1,4 @@
-"""PT-ADRC formation policies: ``pt_adrc`` (proposed), ``adrc`` and ``fixed_time`` (SPEC §3).
+"""PT-ADRC formation policies: ``pt_adrc`` (proposed), ``adrc`` and ``fixed_time`` ([PT-ADRC]).
 
 All three act on LocalViews only: own state, held ``state``-channel messages of the
 in-neighbours (node 0 = the virtual leader, for pinned agents), the formation design

@@ -1,4 +1,4 @@
-"""Scalar building blocks of the PT-ADRC laws (SPEC §3; Yao et al., JMSE 2025, 13, 1607).
+"""Scalar building blocks of the PT-ADRC laws ([PT-ADRC]; Yao et al., JMSE 2025, 13, 1607).
 
 - ``sig(x, g) = |x|^g sign(x)`` (the paper's Notation), element-wise;
 - :func:`pt_gain` — the predefined-time factor π / (h T_c √(β₁β₂)) of Lemma 2 with μ = h;

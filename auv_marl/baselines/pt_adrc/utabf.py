@@ -1,4 +1,4 @@
-"""Universal time-varying asymmetric barrier function (UTABF, SPEC §3, eq. (6)–(9)).
+"""Universal time-varying asymmetric barrier function (UTABF, [PT-ADRC], eq. (6)–(9)).
 
 For a constrained output x with −x̲(t) < x < x̄(t) (per component κ), eq. (6) reads, as
 reconstructed (the conversion lost the fraction bars and the factor placement):
@@ -28,7 +28,7 @@ import numpy as np
 
 @dataclass(frozen=True)
 class SinusoidalBounds:
-    """Time-varying output bounds −x̲(t) < x < x̄(t), built from a sin(ω t) (SPEC §3).
+    """Time-varying output bounds −x̲(t) < x < x̄(t), built from a sin(ω t) ([PT-ADRC]).
 
     x̲(t) = lower_const − amplitude·sin(ω t) and x̄(t) = upper_const + amplitude·sin(ω t), per
     component, so the whole admissible tube moves by amplitude·sin(ω t). A component whose

@@ -1,4 +1,4 @@
-"""Virtual-point coordinate transformation of the underactuated 5-DOF AUV (SPEC §3, eq. (3)–(4)).
+"""Virtual-point coordinate transformation of the underactuated 5-DOF AUV ([PT-ADRC], eq. (3)–(4)).
 
 The virtual point sits ℓ ahead of the centre of mass on the body x axis:
 

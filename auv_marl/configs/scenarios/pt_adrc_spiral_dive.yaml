@@ -1,7 +1,7 @@
-# PT-ADRC (SPEC §3): four underactuated 5-DOF AUVs (WL-2 parameters) in a spiral dive with
+# PT-ADRC ([PT-ADRC]): four underactuated 5-DOF AUVs (WL-2 parameters) in a spiral dive with
 # rotating formation offsets, saturation +-200 and the paper's disturbances.
 name: pt_adrc_spiral_dive
-paper: "PT-ADRC (SPEC §3), Yao et al., JMSE 2025, 13, 1607"
+paper: "PT-ADRC ([PT-ADRC]), Yao et al., JMSE 2025, 13, 1607"
 description: >
   Virtual target x0 = 7 cos(0.1 t) - 27, y0 = 7 sin(0.1 t), depth 0.1 t + 2 (reconstructed);
   offsets delta_i = [+-2 cos(t/10), +-2 sin(t/10), +-1]; initial poses of Table 2 with
