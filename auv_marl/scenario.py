@@ -219,9 +219,10 @@ class Scenario:
     vehicle_radius: float = 0.5  # [m] obstacle signed distances below it are collisions
     terminate_on_collision: bool = True
     # [m] half-width of a uniform per-episode perturbation of every follower's initial
-    # position (x, y and, where the model has it, z), drawn from the episode seed after all
-    # other initial draws; 0 leaves episodes untouched. Closed-loop claims are measured as
-    # rates over starts perturbed this way (e.g. 1e-6 m swamps last-bit rounding).
+    # position (x, y and, where the model has it, z), drawn from the episode seed after the
+    # model-uncertainty, initial-state and current draws (those stay the seed's; the channel
+    # noise drawn after it differs); 0 leaves episodes untouched. Closed-loop claims are
+    # measured as rates over starts perturbed this way (1e-6 m swamps last-bit rounding).
     initial_position_jitter: float = 0.0
     baseline: dict = field(default_factory=dict)  # scenario-specific baseline settings
 
