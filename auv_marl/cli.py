@@ -21,6 +21,9 @@ from typing import Any
 
 import numpy as np
 
+from auv_marl.config import ConfigError
+from auv_marl.evaluation.spread import PerturbedStarts
+
 REPRODUCTIONS = {
     "empc": "auv_marl.evaluation.reproduce_empc",
     "lmi": "auv_marl.evaluation.reproduce_lmi",
@@ -324,8 +327,6 @@ def _version() -> str:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``auv-marl`` console script; user errors: one line, exit status 2."""
-    from auv_marl.config import ConfigError
-
     try:
         return _run(_build_parser().parse_args(argv))
     except (UsageError, ConfigError) as error:
@@ -452,8 +453,6 @@ def _evaluate(args: argparse.Namespace) -> int:
 
 
 def _reproduce(args: argparse.Namespace) -> int:
-    from auv_marl.evaluation.spread import PerturbedStarts
-
     module = importlib.import_module(REPRODUCTIONS[args.paper])
     n_starts = args.starts if args.starts is not None else (2 if args.quick else 10)
     try:

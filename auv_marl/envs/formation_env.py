@@ -261,9 +261,9 @@ class FormationEnv(ParallelEnv):
             stacked = self._stacked_actions(actions)
             if stacked is None:
                 controls = self._controls_from(actions, source="actions")
-                transmit = np.array([
-                    self._action_array(a, actions[a], "actions")[-1] > 0 for a in self.agents
-                ])
+                transmit = np.array(  # the actions were validated by _controls_from
+                    [np.asarray(actions[a], dtype=np.float64)[-1] > 0 for a in self.agents]
+                )
             else:
                 controls = self._group_controls(stacked)
                 transmit = stacked[:, -1] > 0

@@ -43,6 +43,7 @@ import numpy as np
 import auv_marl
 from auv_marl.baselines.consensus import LMIConsensus
 from auv_marl.envs import core
+from auv_marl.evaluation.spread import PerturbedStarts, format_spread, rate, spread
 from auv_marl.scenario import load_scenario
 
 REPORT_TIMES = (100.0, 250.0, 500.0, 1000.0)
@@ -328,8 +329,6 @@ def claims(per_start: dict[str, list[dict]]) -> dict[str, dict]:
       the held torque never reaches 5 %;
     * ``synthesized_1pct_by_500s``: the Theorem 2 gains reach 1 % by 500 s with S_U active.
     """
-    from auv_marl.evaluation.spread import rate
-
     def each(label: str, test) -> dict | None:
         return rate([test(r) for r in per_start[label]]) if label in per_start else None
 
@@ -360,7 +359,7 @@ def claims(per_start: dict[str, list[dict]]) -> dict[str, dict]:
 
 
 def reproduce(quick: bool = False, plots_dir: str | None = None, seed: int = 0,
-              starts: Any = None) -> dict:
+              starts: PerturbedStarts | None = None) -> dict:
     """Run the LMI reproduction (``quick``: 300 steps instead of 2000) over perturbed starts.
 
     ``starts`` (``evaluation.spread.PerturbedStarts``; default 10 starts from ``seed``, 2 with
@@ -371,8 +370,6 @@ def reproduce(quick: bool = False, plots_dir: str | None = None, seed: int = 0,
     and the modal figures are LMI/eigenvalue computations on fixed matrices: deterministic, no
     start dependence, computed once.
     """
-    from auv_marl.evaluation.spread import PerturbedStarts
-
     if starts is None:
         starts = PerturbedStarts(n=2, first_seed=seed) if quick else PerturbedStarts(
             first_seed=seed)
@@ -392,8 +389,6 @@ def reproduce(quick: bool = False, plots_dir: str | None = None, seed: int = 0,
 def summarize(per_start: dict[str, list[dict]], starts: Any, steps: int,
               synthesis: dict[str, Any]) -> dict:
     """The result of ``reproduce`` from the runs (run label → one record per start)."""
-    from auv_marl.evaluation.spread import spread
-
     runs = {label: records[0] for label, records in per_start.items()}
     table = {name: {label: spread(_figure(r, name) for r in records)
                     for label, records in per_start.items()} for name in FIGURES}
@@ -453,8 +448,6 @@ def _plots(result: dict, plots_dir: str) -> None:
 
 def format_report(result: dict) -> str:
     """The reproduction as text tables: every closed-loop figure as median [min–max]."""
-    from auv_marl.evaluation.spread import format_spread
-
     st, table = result["starts"], result["spread"]
     lines = [f"LMI reproduction (lmi_spiral_delay, {result['steps']} steps of 0.5 s), "
              f"{st['n']} perturbed starts (seeds {st['seeds'][0]}–{st['seeds'][-1]}, initial "

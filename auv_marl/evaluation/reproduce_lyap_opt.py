@@ -27,6 +27,7 @@ from auv_marl.baselines import cbf, go_to_goal, lyapunov, path_following  # noqa
 from auv_marl.baselines.policy import make_policy
 from auv_marl.cli import run_episode
 from auv_marl.envs import core
+from auv_marl.evaluation.spread import PerturbedStarts, format_spread, rate, spread
 
 GOALS = {"auv_1": [60.0, 33.0, -5.0], "auv_2": [60.0, 33.0, -5.0]}
 """Shared rendezvous beyond the box of scenario B (the straight lines cross the box)."""
@@ -163,8 +164,6 @@ def claims(per_start: dict[str, dict[str, list[dict]]]) -> dict[str, dict]:
       ``PROPORTIONAL_DELTAS`` the team mean grows with δ and (mean/δ) varies by a factor
       below ``PROPORTIONALITY``; ``no_numerical_failure``.
     """
-    from auv_marl.evaluation.spread import rate
-
     c, p, ly = per_start["clf_cbf"], per_start["path_following"], per_start["lyapunov"]
     n = len(next(iter(c.values())))
     filtered = ("clf_cbf(go_to_goal)", "clf_cbf(formation_pd)")
@@ -215,15 +214,13 @@ def claims(per_start: dict[str, dict[str, list[dict]]]) -> dict[str, dict]:
 
 
 def reproduce(quick: bool = False, plots_dir: str | None = None, seed: int = 0,
-              starts: Any = None) -> dict:
+              starts: PerturbedStarts | None = None) -> dict:
     """Run the three LYAP-OPT demonstrations over perturbed starts (no plots are made).
 
     ``starts``: ``evaluation.spread.PerturbedStarts`` (default 10 starts from ``seed``, 2 with
     ``quick``). ``quick`` shortens the runs (B 120 steps, CPF 150, backstepping 100), so the
     claims that need the full horizon (coordination after 20 s, the δ ball) fail there.
     """
-    from auv_marl.evaluation.spread import PerturbedStarts
-
     del plots_dir
     if starts is None:
         starts = PerturbedStarts(n=2, first_seed=seed) if quick else PerturbedStarts(
@@ -245,8 +242,6 @@ def reproduce(quick: bool = False, plots_dir: str | None = None, seed: int = 0,
 
 def summarize(per_start: dict[str, dict[str, list[dict]]], starts: Any) -> dict:
     """The result of ``reproduce`` from the runs (part → run label → one record per start)."""
-    from auv_marl.evaluation.spread import spread
-
     result: dict[str, Any] = {"starts": {"n": starts.n, "jitter": starts.jitter,
                                          "seeds": list(starts.seeds)}, "spread": {}}
     for part, cases in per_start.items():
@@ -278,8 +273,6 @@ _SHOWN = {
 
 
 def _table(title: str, rows: dict[str, dict], keys: tuple[str, ...], table: dict) -> str:
-    from auv_marl.evaluation.spread import format_spread
-
     lines = [title, " | ".join(["run", *keys])]
     for label in rows:
         cells = []

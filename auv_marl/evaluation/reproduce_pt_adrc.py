@@ -37,6 +37,7 @@ import numpy as np
 
 from auv_marl.baselines.pt_adrc.observers import TDGains
 from auv_marl.baselines.pt_adrc.policy import DEFAULT_TD_SCALE
+from auv_marl.evaluation.spread import PerturbedStarts, format_spread, rate, spread
 
 SCENARIO = "pt_adrc_spiral_dive"
 CONTROLLERS = ("pt_adrc", "adrc", "fixed_time")
@@ -222,8 +223,6 @@ HEADLINE_FIGURES = ("settling_time_s", "rmse_after_tp", "max_error_after_tp", "e
 
 
 def _starts(starts: Any, quick: bool, seed: int) -> Any:
-    from auv_marl.evaluation.spread import PerturbedStarts
-
     if starts is not None:
         return starts
     return PerturbedStarts(n=2, first_seed=seed) if quick else PerturbedStarts(first_seed=seed)
@@ -235,7 +234,7 @@ def sweep_steps(t_c: float, dt: float = 0.01) -> int:
 
 
 def reproduce(quick: bool = False, plots_dir: str | None = None, seed: int = 0,
-              starts: Any = None) -> dict:
+              starts: PerturbedStarts | None = None) -> dict:
     """Run the comparison and the T_c sweep over perturbed starts; return the JSON-able result.
 
     Every run is repeated from each start of ``starts`` (episode seed s, followers' initial
@@ -254,8 +253,6 @@ def reproduce(quick: bool = False, plots_dir: str | None = None, seed: int = 0,
         starts: ``PerturbedStarts`` (None: 10 starts from ``seed``, 2 when ``quick``).
 
     """
-    from auv_marl.evaluation.spread import rate, spread
-
     starts = _starts(starts, quick, seed)
     seeds = list(starts.seeds)
     steps = 200 if quick else COMPARISON_STEPS
@@ -369,8 +366,6 @@ def _fmt(value: Any, spec: str = ".4g", none: str = "n/a") -> str:
 
 def format_report(result: dict) -> str:
     """Return the printed tables of :func:`reproduce`: median [min–max] over the starts."""
-    from auv_marl.evaluation.spread import format_spread
-
     st = result["starts"]
     lines = [f"PT-ADRC reproduction ({result['scenario']}, T_c = {result['T_c']} s, "
              f"T_p = {result['T_p']:.3f} s, threshold {result['threshold']} m, "

@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from auv_marl.config import ConfigError, from_mapping, load_yaml
+from auv_marl.scenario import load_scenario
 
 
 @dataclass(frozen=True)
@@ -92,8 +93,6 @@ class TrainConfig:
 
 def rollout_timesteps(config: TrainConfig) -> int:
     """Timesteps one SB3 PPO rollout collects: ``n_steps`` × rows (copies × agents)."""
-    from auv_marl.scenario import load_scenario
-
     agents = load_scenario(config.scenario, **config.overrides).n_followers
     return config.ppo.n_steps * config.n_envs * agents
 
