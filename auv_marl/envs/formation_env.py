@@ -14,8 +14,7 @@ import gymnasium
 import numpy as np
 from pettingzoo import ParallelEnv
 
-from auv_marl.comm import sample_channel_noise
-from auv_marl.dynamics import perturb_params
+from auv_marl import functional
 from auv_marl.envs import core
 from auv_marl.envs.build import MODEL_ORDER, build_core_spec
 from auv_marl.envs.metrics import EpisodeMetrics
@@ -166,11 +165,10 @@ class FormationEnv(ParallelEnv):
         self._observation_spaces = {a: obs_space for a in self.possible_agents}
         self._action_spaces = {a: act_space for a in self.possible_agents}
         self._rng = np.random.default_rng()
-        self._state: core.CoreState | None = None
+        self._episode: functional.EnvState | None = None
         self._obs: np.ndarray | None = None
         self._perception: core.Perception | None = None
         self._links = link_tables(self.spec_core)
-        self._params: tuple = ()
         self._metrics: EpisodeMetrics | None = None
         self._renderer = None
 
@@ -199,38 +197,10 @@ class FormationEnv(ParallelEnv):
                 raise ValueError(f"reset: seed must be None or an int >= 0, got {seed}")
             self._rng = np.random.default_rng(seed)
         spec = self.spec_core
-        params, states = [], []
-        for group in spec.groups:
-            if group.uncertainty > 0:
-                params.append(
-                    perturb_params(group.params_nominal, group.uncertainty, group.count, self._rng)
-                )
-            else:
-                params.append(group.params_nominal)
-            if group.initial_states is not None:
-                states.append(group.initial_states.copy())
-            else:
-                pose = self._rng.uniform(
-                    group.initial_low, group.initial_high, (group.count, len(group.initial_low))
-                )
-                velocity = np.broadcast_to(
-                    group.initial_velocity, (group.count, len(group.initial_velocity))
-                )
-                states.append(np.concatenate([pose, velocity], axis=1))
-        current = spec.initial_current
-        if spec.current_model is not None and hasattr(spec.current_model, "initial"):
-            current = np.asarray(spec.current_model.initial(self._rng), float)
-        if spec.scenario.initial_position_jitter > 0:
-            draws = tuple(
-                self._rng.uniform(-1.0, 1.0, (g.count, len(g.position_index))) for g in spec.groups
-            )
-            states = list(core.jitter_initial_positions(spec, tuple(states), draws, np))
-        self._params = tuple(params)
+        self._episode, self._obs = functional.reset(spec, self._rng)
         if self._renderer is not None:
             self._renderer.clear_trails()
-        self._state = core.initial_state(spec, tuple(states), current, self._noise(), np)
         self._perception = _read_only(core.perceive(spec, self._state, np))
-        self._obs = core.observe(spec, self._state, np, self._perception)
         self.agents = list(self.possible_agents)
         self._metrics = EpisodeMetrics(spec)
         terms = core.step_terms(spec, self._state, np, self._perception)
@@ -255,21 +225,13 @@ class FormationEnv(ParallelEnv):
         self._check_agents(actions)
         if self.action_mode == "trigger":
             transmit = np.array([self._parse_trigger(a, actions[a]) for a in self.agents])
-            base_actions = self.base_controller.act(self.local_views())
-            controls = self._controls_from(base_actions, source="base_controller")
+            base = self._stack(self.base_controller.act(self.local_views()), "base_controller")
+            controls, _ = functional.split_actions(spec, base, np)
         else:
-            stacked = self._stacked_actions(actions)
-            if stacked is None:
-                controls = self._controls_from(actions, source="actions")
-                transmit = np.array(  # the actions were validated by _controls_from
-                    [np.asarray(actions[a], dtype=np.float64)[-1] > 0 for a in self.agents]
-                )
-            else:
-                controls = self._group_controls(stacked)
-                transmit = stacked[:, -1] > 0
-        noise = self._noise()
-        new_state, obs, terms, components, perception = self._advance(controls, transmit, noise)
-        failure = self._numerical_failure(new_state)
+            controls, transmit = functional.split_actions(spec, self._stack(actions, "actions"), np)
+        episode, obs, reward, terminated, truncated, info = self._advance(controls, transmit)
+        new_state, terms, components = episode.core, info.terms, info.components
+        failure = "" if info.finite else self._numerical_failure(new_state)
         agents = list(self.agents)
         if failure:
             rewards = {a: 0.0 for a in agents}
@@ -286,15 +248,13 @@ class FormationEnv(ParallelEnv):
             self.agents = []
             return observations, rewards, terminations, truncations, infos
 
-        self._state = new_state
+        self._episode = episode
         self._obs = obs
-        self._perception = perception
+        self._perception = None if info.perception is None else _read_only(info.perception)
         self._metrics.record(new_state, terms, transmit, new_state.applied)
-        collided = bool(np.any(terms.collided))
-        terminated = collided and self.scenario.terminate_on_collision
-        truncated = (not terminated) and new_state.step >= self.scenario.max_steps
+        terminated, truncated = bool(terminated), bool(truncated)
         observations, rewards, infos = {}, {}, {}
-        totals = core.total_reward(spec, components, np).tolist()
+        totals = np.asarray(reward).tolist()
         named = {k: np.asarray(v).tolist() for k, v in components.items()}
         error = np.asarray(terms.formation_error).tolist()
         clearance = np.asarray(terms.obstacle_clearance).tolist()
@@ -328,49 +288,30 @@ class FormationEnv(ParallelEnv):
             self.render()
         return observations, rewards, terminations, truncations, infos
 
-    def _advance(self, controls: tuple, transmit: np.ndarray, noise: core.CoreNoise):
-        """Run the pure core one step.
+    def _advance(self, controls: tuple, transmit: np.ndarray):
+        """``functional.step_from_noise`` with this step's noise drawn from the env's RNG.
 
-        Returns:
-            (new state, observations, step terms, reward terms, perception of the new state;
-            None with the jax backend, where ``local_views`` recomputes it).
-
+        With the jax backend the jitted step runs on the same noise and its outputs come back
+        as numpy arrays (the perception is then None: ``local_views`` recomputes it).
         """
         spec = self.spec_core
+        noise = functional.sample_step_noise(spec, self._rng)
         if self.backend == "numpy":
-            # A diverging state overflows; it is detected and reported by _numerical_failure,
+            # A diverging state overflows; it is detected and reported as a numerical failure,
             # so numpy's floating-point warnings are not the channel for it.
             with np.errstate(all="ignore"):
-                new_state = core.transition(
-                    spec, self._state, self._params, controls, transmit, noise, np
+                return functional.step_from_noise(
+                    spec, self._episode, controls, transmit, noise, np
                 )
-                perception = _read_only(core.perceive(spec, new_state, np))
-                obs = core.observe(spec, new_state, np, perception)
-                terms = core.step_terms(spec, new_state, np, perception)
-                components = core.reward_components(
-                    spec, terms, new_state.applied, transmit, np
-                )
-            return new_state, obs, terms, components, perception
-        import jax
-
-        from auv_marl.envs.vector import make_jax_step
-
+        jax, jnp = functional.jax_namespace()
         if self._jax_step is None:
-            self._jax_step = make_jax_step(spec)
-        out = jax.device_get(self._jax_step(self._state, self._params, controls, transmit, noise))
-        state = jax.tree_util.tree_map(np.asarray, out.state)
-        state = state._replace(step=int(state.step))
-        return state, np.asarray(out.observation), out.terms, out.components, None
-
-    def _noise(self) -> core.CoreNoise:
-        """One step of random draws (network, current) from the env's RNG."""
-        return core.CoreNoise(
-            channels=tuple(
-                sample_channel_noise(self._rng, self.spec_core.n_followers + 1)
-                for _ in self.spec_core.channels
-            ),
-            current=self._rng.standard_normal(3),
-        )
+            self._jax_step = jax.jit(
+                lambda state, u, send, n: functional.step_from_noise(spec, state, u, send, n, jnp)
+            )
+        out = jax.device_get(self._jax_step(self._episode, controls, transmit, noise))
+        episode, obs, reward, terminated, truncated, info = jax.tree_util.tree_map(np.asarray, out)
+        episode = episode._replace(core=episode.core._replace(step=int(episode.core.step)))
+        return episode, obs, reward, terminated, truncated, info._replace(perception=None)
 
     def _check_agents(self, actions: dict[str, Any]) -> None:
         if not isinstance(actions, dict):
@@ -400,48 +341,14 @@ class FormationEnv(ParallelEnv):
             raise ValueError(f"agent {agent!r}: trigger action must be 0 or 1, got {action!r}")
         return bool(value == 1)
 
-    def _stacked_actions(self, actions: dict[str, Any]) -> np.ndarray | None:
-        """(N, m + 1) float64 actions in agent order when all are well-formed, else None.
-
-        None sends the caller to the per-agent checks of ``_controls_from``, which name the
-        offending agent.
-        """
-        if len(self.agents) != len(self.possible_agents):
-            return None
-        rows = [actions.get(a) for a in self.possible_agents]
-        # numpy arrays of real numbers only: strings, bools, complex and objects (which a
-        # stack would silently convert or upcast) go to the per-agent errors
-        if not all(isinstance(r, np.ndarray) and r.dtype.kind in "iuf" for r in rows):
-            return None
-        try:
-            stacked = np.asarray(rows, dtype=np.float64)
-        except ValueError:
-            return None
-        expected = (len(self.possible_agents), self.spec_core.max_input_dim + 1)
-        if stacked.shape != expected or not np.isfinite(stacked).all():
-            return None
-        return stacked
-
-    def _group_controls(self, stacked: np.ndarray) -> tuple:
-        """Per-group physical controls from well-formed stacked actions (see ``_controls_from``)."""
-        clipped = np.minimum(np.maximum(stacked, -1.0), 1.0)
-        return tuple(
-            clipped[g.start : g.start + g.count, : g.model.input_dim] * g.input_limit
-            for g in self.spec_core.groups
-        )
-
-    def _controls_from(self, actions: dict[str, Any], source: str) -> tuple:
-        spec = self.spec_core
-        controls = []
-        for group in spec.groups:
-            rows = []
-            for name in group.agent_names:
-                if name not in actions:
-                    raise ValueError(f"agent {name!r}: {source} has no action for it")
-                a = self._action_array(name, actions[name], source)
-                rows.append(np.clip(a[: group.model.input_dim], -1.0, 1.0))
-            controls.append(np.asarray(rows) * group.input_limit)
-        return tuple(controls)
+    def _stack(self, actions: dict[str, Any], source: str) -> np.ndarray:
+        """(N, m + 1) float64 control-mode actions in agent order, each agent's validated."""
+        rows = []
+        for name in self.possible_agents:
+            if name not in actions:
+                raise ValueError(f"agent {name!r}: {source} has no action for it")
+            rows.append(self._action_array(name, actions[name], source))
+        return np.stack(rows)
 
     def _action_array(self, agent: str, action: Any, source: str) -> np.ndarray:
         """One agent's control-mode action as a validated ``(m + 1,)`` float64 array."""
@@ -523,7 +430,13 @@ class FormationEnv(ParallelEnv):
     @property
     def episode_params(self) -> tuple:
         """Per-group model parameters of this episode (with model uncertainty applied)."""
-        return self._params
+        if self._episode is None:
+            raise RuntimeError("call reset() before episode_params")
+        return functional.episode_params(self.spec_core, self._episode)
+
+    @property
+    def _state(self) -> core.CoreState | None:
+        return None if self._episode is None else self._episode.core
 
     def episode_metrics(self) -> dict[str, Any]:
         """Metrics of the episode so far (see ``EpisodeMetrics.summary``)."""

@@ -8,9 +8,21 @@ import pytest
 import auv_marl
 from auv_marl.comm import sample_channel_noise
 from auv_marl.envs import core
-from auv_marl.envs.vector import BatchedFormationEnv, _step_output, split_actions
+from auv_marl.envs.vector import BatchedFormationEnv
+from auv_marl.functional import EnvState, split_actions, step_from_noise
 
 PARITY_STEPS = 500
+
+
+def _jitted_core_step(spec, params):
+    """jit of ``functional.step_from_noise`` on a core state: ``(core state, observation)``."""
+
+    def core_step(state, actions, noise):
+        episode, obs, *_ = step_from_noise(spec, EnvState(state, params),
+                                           *split_actions(spec, actions, jnp), noise, jnp)
+        return episode.core, obs
+
+    return core_step
 
 
 def _leaves(tree):
@@ -30,11 +42,7 @@ def test_vmapped_jax_core_matches_numpy_for_500_steps(scenario):
         state_j = jax.tree_util.tree_map(
             lambda a, b: jnp.stack([jnp.asarray(a), jnp.asarray(b)]), env.core_state, env.core_state
         )
-        step_j = jax.jit(
-            jax.vmap(
-                lambda s, a, n: _step_output(spec, s, params, *split_actions(spec, a, jnp), n, jnp)
-            )
-        )
+        step_j = jax.jit(jax.vmap(_jitted_core_step(spec, params)))
         worst = 0.0
         for _ in range(PARITY_STEPS):
             actions = rng.uniform(-1.2, 1.2, (2, spec.n_followers, spec.max_input_dim + 1))
@@ -51,7 +59,7 @@ def test_vmapped_jax_core_matches_numpy_for_500_steps(scenario):
                     spec, states_np[e], params, controls, transmit, noises[e], np
                 )
             noise_j = jax.tree_util.tree_map(lambda a, b: jnp.stack([a, b]), *noises)
-            state_j = step_j(state_j, jnp.asarray(actions), noise_j).state
+            state_j, _ = step_j(state_j, jnp.asarray(actions), noise_j)
             for e in range(2):
                 mine = _leaves(jax.tree_util.tree_map(lambda x, e=e: x[e], state_j))
                 for a, b in zip(_leaves(states_np[e]), mine):
@@ -82,9 +90,7 @@ def test_float32_jax_core_delivers_the_same_messages_as_numpy(scenario):
     rng = np.random.default_rng(7)
     state_np = env.core_state
     state_j = jax.tree_util.tree_map(jnp.asarray, state_np)
-    step_j = jax.jit(
-        lambda s, a, n: _step_output(spec, s, params, *split_actions(spec, a, jnp), n, jnp)
-    )
+    step_j = jax.jit(_jitted_core_step(spec, params))
     worst_float, worst_obs = 0.0, 0.0
     for k in range(FLOAT32_STEPS):
         actions = rng.uniform(-0.3, 0.3, (spec.n_followers, spec.max_input_dim + 1))
@@ -95,10 +101,9 @@ def test_float32_jax_core_delivers_the_same_messages_as_numpy(scenario):
         )
         state_np = core.transition(spec, state_np, params, *split_actions(spec, actions, np),
                                    noise, np)
-        out = step_j(state_j, jnp.asarray(actions, jnp.float32),
-                     jax.tree_util.tree_map(jnp.asarray, noise))
-        state_j = out.state
-        assert out.observation.dtype == jnp.float32
+        state_j, observation = step_j(state_j, jnp.asarray(actions, jnp.float32),
+                                      jax.tree_util.tree_map(jnp.asarray, noise))
+        assert observation.dtype == jnp.float32
         for path_a, b in zip(jax.tree_util.tree_flatten_with_path(state_np)[0],
                              jax.tree_util.tree_leaves(state_j)):
             path, a = path_a
@@ -111,7 +116,7 @@ def test_float32_jax_core_delivers_the_same_messages_as_numpy(scenario):
                     f"{scenario} step {k}: {jax.tree_util.keystr(path)} differs "
                     f"(float32 vs float64) at {np.argwhere(a != b)[:3].tolist()}")
         worst_obs = max(worst_obs, float(np.max(np.abs(
-            core.observe(spec, state_np, np) - np.asarray(out.observation)))))
+            core.observe(spec, state_np, np) - np.asarray(observation)))))
     assert worst_float < 1e-4, f"{scenario}: relative float32 drift {worst_float:.2e}"
     assert worst_obs < 1e-3, f"{scenario}: observation drift {worst_obs:.2e}"
     for group, gspec in zip(state_np.groups, spec.groups):
