@@ -8,7 +8,9 @@ dotted key path, e.g. ``"configs/x.yaml: team[1].count: expected int, got 'two'"
 Supported field annotations: ``int``, ``float``, ``bool``, ``str``, nested dataclasses,
 ``tuple[T, ...]``, ``tuple[A, B]``, ``X | None`` and ``Mapping`` / ``dict`` (kept as an immutable
 plain ``dict`` copy for the builders in ``world``/``comm``/``dynamics``, which validate their own
-keys).
+keys). A dataclass with a ``from_config_mapping(data, where)`` classmethod builds itself from
+its mapping (``baseline_params.BaselineParams``: one flat section feeding several parameter
+sets).
 """
 
 from __future__ import annotations
@@ -84,13 +86,18 @@ def load_yaml(path: str | Path) -> Any:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as error:
         raise ConfigError(f"{path}: not UTF-8 text (byte {error.start})") from error
+    return parse_yaml(text, str(path))
+
+
+def parse_yaml(text: str, source: str) -> Any:
+    """Parse YAML text as strictly as :func:`load_yaml`; errors are prefixed by ``source``."""
     try:
         data = yaml.load(text, Loader=_StrictLoader)  # noqa: S506 (a SafeLoader subclass)
     except yaml.YAMLError as error:
         detail = " ".join(str(error).split())
-        raise ConfigError(f"{path}: invalid YAML: {detail}") from error
+        raise ConfigError(f"{source}: invalid YAML: {detail}") from error
     if _count_values(data, MAX_CONFIG_VALUES) > MAX_CONFIG_VALUES:
-        raise ConfigError(f"{path}: expands to more than {MAX_CONFIG_VALUES} values "
+        raise ConfigError(f"{source}: expands to more than {MAX_CONFIG_VALUES} values "
                           "(YAML aliases?)")
     return data
 
@@ -172,6 +179,9 @@ def from_mapping(cls: type[T], data: Any, where: str = "") -> T:
     """
     if isinstance(data, cls):
         return data
+    build = getattr(cls, "from_config_mapping", None)
+    if build is not None:
+        return build(data, where or cls.__name__)
     if not isinstance(data, Mapping):
         raise ConfigError(f"{where or cls.__name__}: expected a mapping, got {_type_name(data)}")
     hints = typing.get_type_hints(cls)

@@ -9,20 +9,28 @@ a path or a ``Scenario``.
 Sub-specifications that belong to another layer (``leader.reference``, ``formation``,
 ``obstacles``, ``ocean.current``, a group's ``disturbance``, a channel's ``graph``/``delay``/
 ``loss``) stay plain mappings here and are validated by that layer's builder when the
-scenario is loaded, so every error still names the file and key.
+scenario is loaded, so every error still names the file and key. The ``baseline:`` section is
+validated against the controllers' parameter sets (:mod:`auv_marl.baseline_params`).
+
+Overrides (:func:`load_scenario`, :func:`parse_override`) replace a top-level field
+(``max_steps=200``) or one value at a key path with list indices
+(``comm.channels[0].loss.p``, ``team[0].count``, ``baseline.T_c``).
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+import re
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from auv_marl.config import ConfigError, from_mapping, load_yaml
+from auv_marl.baseline_params import BaselineParams, known_baseline_keys
+from auv_marl.config import ConfigError, from_mapping, load_yaml, parse_yaml
 
 SCENARIO_DIR = Path(__file__).parent / "configs" / "scenarios"
 
@@ -224,9 +232,13 @@ class Scenario:
     # noise drawn after it differs); 0 leaves episodes untouched. Closed-loop claims are
     # measured as rates over starts perturbed this way (1e-6 m swamps last-bit rounding).
     initial_position_jitter: float = 0.0
-    baseline: dict = field(default_factory=dict)  # scenario-specific baseline settings
+    # the controllers' settings (baseline_params; a plain mapping given here is validated)
+    baseline: BaselineParams = BaselineParams()
 
     def __post_init__(self) -> None:
+        if not isinstance(self.baseline, BaselineParams):
+            object.__setattr__(self, "baseline",
+                               BaselineParams.from_config_mapping(self.baseline, "baseline"))
         if not (self.dt > 0 and math.isfinite(self.dt)):
             raise ValueError(f"dt: expected a finite number > 0, got {self.dt}")
         if self.max_steps < 1:
@@ -328,15 +340,19 @@ def load_scenario(name_or_path: str | Path | Scenario, **overrides: Any) -> Scen
     Args:
         name_or_path: Bundled scenario name (see :func:`list_scenarios`), a ``.yaml`` path, or a
             :class:`Scenario`.
-        **overrides: Top-level scenario fields to replace (e.g. ``max_steps=200``), plus
-            ``n_followers=N`` for single-group scenarios whose formation and initial states
+        **overrides: Applied in order. A top-level field replaces it whole (``max_steps=200``,
+            ``sensing={"range": 5.0}``); a key path with list indices replaces one value and
+            keeps the rest (``**{"comm.channels[0].loss.p": 0.2}``, ``**{"team[0].count": 4}``,
+            ``**{"baseline.T_c": 3.0}``); the result is validated once. ``n_followers=N``
+            (applied last) resizes single-group scenarios whose formation and initial states
             are generated (``formation.type: ring`` and ``initial_low``/``initial_high``).
 
     Returns:
         The validated scenario.
 
     Raises:
-        ConfigError: Naming the file and key of anything invalid.
+        ConfigError: Naming the file and key of anything invalid, and the path of an
+            override whose field, key or index does not exist.
 
     """
     if isinstance(name_or_path, Scenario):
@@ -357,49 +373,145 @@ def load_scenario(name_or_path: str | Path | Scenario, **overrides: Any) -> Scen
     return scenario
 
 
+_NAME = r"[A-Za-z_][A-Za-z0-9_]*"
+_PATH = re.compile(rf"{_NAME}(\[\d+\])*(\.{_NAME}(\[\d+\])*)*")
+_SEGMENT = re.compile(rf"({_NAME})|\[(\d+)\]")
+
+
+def parse_override_path(path: str) -> tuple[str | int, ...]:
+    """Split a key path into its segments.
+
+    ``"comm.channels[0].loss.p"`` → ``("comm", "channels", 0, "loss", "p")``.
+
+    Raises:
+        ConfigError: If ``path`` is not names joined by dots, each optionally followed by
+            ``[index]`` (a non-negative integer).
+
+    """
+    if not isinstance(path, str) or not _PATH.fullmatch(path):
+        raise ConfigError(f"override {path!r}: not a key path (names joined by '.', list "
+                          "items as [index], e.g. comm.channels[0].loss.p)")
+    return tuple(name if name else int(index) for name, index in _SEGMENT.findall(path))
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """Parse one ``PATH=VALUE`` assignment (a command-line ``--set``) into ``(path, value)``.
+
+    VALUE is read as YAML (``0.2``, ``4``, ``true``, ``[1, 0, 0]``, ``{type: none}``), the way
+    the same value reads in a scenario file; pass the result to :func:`load_scenario` as
+    ``**{path: value}``.
+
+    Raises:
+        ConfigError: If there is no ``=``, the path is malformed or VALUE is invalid YAML.
+
+    """
+    path, equals, value = text.partition("=")
+    path = path.strip()
+    if not equals:
+        raise ConfigError(f"override {text!r}: expected PATH=VALUE (e.g. baseline.T_c=3.0)")
+    parse_override_path(path)
+    return path, parse_yaml(value, f"override {path}")
+
+
+def _format_path(segments: tuple[str | int, ...]) -> str:
+    """The key path of ``segments`` as written: ``("team", 0, "count")`` → ``team[0].count``."""
+    text = ""
+    for segment in segments:
+        if isinstance(segment, int):
+            text += f"[{segment}]"
+        else:
+            text += f".{segment}" if text else segment
+    return text
+
+
+def _set_at_path(node: Any, segments: tuple[str | int, ...], value: Any,
+                 walked: tuple[str | int, ...], label: str) -> Any:
+    """Return ``node`` as raw config data with the value at ``segments`` set to ``value``.
+
+    ``node`` is reached by ``walked`` from the scenario. Along the path a dataclass becomes
+    the mapping of its fields (unknown fields are errors here), a tuple a list, a mapping a
+    copy (it may gain a key at the end of the path: the layer's builder or ``from_mapping``
+    validates it); everything off the path stays as it is. ``from_mapping`` then rebuilds and
+    validates the scenario once, so fields that must agree (``count`` and ``initial_states``)
+    can be changed together. Errors are :class:`ConfigError` messages starting with ``label``.
+    """
+    if not segments:
+        return value
+    where = _format_path(walked) or "scenario"
+    head, rest = segments[0], segments[1:]
+    if isinstance(node, BaselineParams):
+        node = dict(node)
+        if rest and isinstance(head, str) and head not in node:
+            if head not in known_baseline_keys():
+                raise ConfigError(f"{label}: {where}.{head}: unknown key (known baseline "
+                                  f"keys: {', '.join(known_baseline_keys())})")
+            raise ConfigError(f"{label}: {where}.{head} is not set, so it has no "
+                              f"{_format_path(rest).lstrip('.')}; set {where}.{head} whole")
+    elif dataclasses.is_dataclass(node) and not isinstance(node, type):
+        fields = [f.name for f in dataclasses.fields(node) if f.init]
+        if not isinstance(head, str) or head not in fields:
+            extra = "n_followers, " if isinstance(node, Scenario) else ""
+            segment = f"[{head}]" if isinstance(head, int) else repr(head)
+            raise ConfigError(f"{label}: {where} has no field {segment} (valid: {extra}"
+                              f"{', '.join(sorted(fields))})")
+        node = {name: getattr(node, name) for name in fields}
+    if isinstance(node, Mapping):
+        if not isinstance(head, str):
+            raise ConfigError(f"{label}: {where} is a mapping, not a list (no index [{head}])")
+        if rest and head not in node:
+            raise ConfigError(f"{label}: {where} has no key {head!r} (keys: "
+                              f"{', '.join(map(str, node)) or 'none'})")
+        data = dict(node)
+        data[head] = _set_at_path(node.get(head), rest, value, (*walked, head), label)
+        return data
+    if isinstance(node, (tuple, list)):
+        if not isinstance(head, int):
+            raise ConfigError(f"{label}: {where} is a list, not a mapping (no key {head!r})")
+        if head >= len(node):
+            raise ConfigError(f"{label}: {where}[{head}]: index out of range ({where} has "
+                              f"{len(node)} item{'' if len(node) == 1 else 's'})")
+        items = list(node)
+        items[head] = _set_at_path(node[head], rest, value, (*walked, head), label)
+        return items
+    kind = "null" if node is None else f"{node!r} ({type(node).__name__})"
+    raise ConfigError(f"{label}: {where} is {kind}, not a mapping or a list; set {where} whole")
+
+
 def _apply_overrides(scenario: Scenario, overrides: dict[str, Any], source: str) -> Scenario:
-    import typing
-
-    from auv_marl.config import _convert
-
+    """Apply ``load_scenario``'s overrides in their order, ``n_followers`` last."""
     overrides = dict(overrides)
     n_followers = overrides.pop("n_followers", None)
-    hints = typing.get_type_hints(Scenario)
-    valid = {f.name for f in dataclasses.fields(Scenario)}
-    unknown = sorted(set(overrides) - valid)
-    if unknown:
-        raise ConfigError(
-            f"{source}: override {unknown[0]!r} is not a scenario field "
-            f"(valid: n_followers, {', '.join(sorted(valid))})"
-        )
-    data = {f.name: getattr(scenario, f.name) for f in dataclasses.fields(Scenario)}
-    for key, value in overrides.items():
-        if isinstance(value, type(data[key])) and dataclasses.is_dataclass(value):
-            data[key] = value
-            continue
+    if overrides:
+        data: Any = scenario
+        for path, value in overrides.items():
+            try:
+                data = _set_at_path(data, parse_override_path(path), value, (), f"override {path}")
+            except ConfigError as error:
+                raise ConfigError(f"{source}: {error}") from error
+        label = f"override{'s' if len(overrides) > 1 else ''} {', '.join(map(str, overrides))}"
         try:
-            data[key] = _convert(hints[key], value, f"override {key}")
+            scenario = from_mapping(Scenario, data, "")
         except ConfigError as error:
-            raise ConfigError(f"{source}: {error}") from error
-    if n_followers is not None:
-        if isinstance(n_followers, np.integer):
-            n_followers = int(n_followers)
-        if isinstance(n_followers, bool) or not isinstance(n_followers, int) or n_followers < 1:
-            raise ConfigError(
-                f"{source}: override n_followers: expected an integer >= 1, got {n_followers!r}"
-            )
-        if len(scenario.team) != 1:
-            raise ConfigError(f"{source}: n_followers override needs a single-group team")
-        group = scenario.team[0]
-        if group.initial_states is not None:
-            raise ConfigError(
-                f"{source}: n_followers override needs random initial states "
-                "(initial_low/initial_high), not fixed initial_states"
-            )
-        if scenario.formation.get("type") != "ring":
-            raise ConfigError(f"{source}: n_followers override needs formation.type 'ring'")
-        data["team"] = (dataclasses.replace(group, count=n_followers),)
+            raise ConfigError(f"{source}: {label}: {error}") from error
+    if n_followers is None:
+        return scenario
+    if isinstance(n_followers, np.integer):
+        n_followers = int(n_followers)
+    if isinstance(n_followers, bool) or not isinstance(n_followers, int) or n_followers < 1:
+        raise ConfigError(
+            f"{source}: override n_followers: expected an integer >= 1, got {n_followers!r}"
+        )
+    if len(scenario.team) != 1:
+        raise ConfigError(f"{source}: n_followers override needs a single-group team")
+    group = scenario.team[0]
+    if group.initial_states is not None:
+        raise ConfigError(
+            f"{source}: n_followers override needs random initial states "
+            "(initial_low/initial_high), not fixed initial_states"
+        )
+    if scenario.formation.get("type") != "ring":
+        raise ConfigError(f"{source}: n_followers override needs formation.type 'ring'")
     try:
-        return Scenario(**data)
+        return dataclasses.replace(scenario, team=(dataclasses.replace(group, count=n_followers),))
     except ValueError as error:
         raise ConfigError(f"{source}: {error}") from error

@@ -4,13 +4,14 @@ messages that name the key and the file."""
 from __future__ import annotations
 
 import copy
+import dataclasses
 
 import pytest
 import yaml
 
 import auv_marl
 from auv_marl.config import ConfigError
-from auv_marl.scenario import SCENARIO_DIR, Scenario
+from auv_marl.scenario import SCENARIO_DIR, Scenario, parse_override, parse_override_path
 
 BASE = yaml.safe_load((SCENARIO_DIR / "training_small.yaml").read_text())
 
@@ -262,3 +263,94 @@ def test_numpy_integers_are_accepted_where_ints_are_expected():
 
     assert auv_marl.load_scenario("training_small", n_followers=np.int64(4)).n_followers == 4
     assert auv_marl.load_scenario("training_small", max_steps=np.int32(7)).max_steps == 7
+
+
+def test_nested_overrides_change_exactly_the_named_field():
+    base = auv_marl.load_scenario("training_small")
+    lossy = auv_marl.load_scenario("training_small", **{"comm.channels[0].loss.p": 0.2})
+    assert lossy.comm.channels[0].loss == {"type": "bernoulli", "p": 0.2}
+    channel = dataclasses.replace(base.comm.channels[0], loss={"type": "bernoulli", "p": 0.2})
+    assert lossy == dataclasses.replace(base, comm=dataclasses.replace(base.comm,
+                                                                       channels=(channel,)))
+    assert base.comm.channels[0].loss["p"] == 0.05  # the loaded scenario is not mutated
+    four = auv_marl.load_scenario("training_small", **{"team[0].count": 4})
+    assert four == dataclasses.replace(base, team=(dataclasses.replace(base.team[0], count=4),))
+    assert four.agent_names == ("auv_1", "auv_2", "auv_3", "auv_4")
+    tc = auv_marl.load_scenario("pt_adrc_spiral_dive", **{"baseline.T_c": 3.0})
+    assert tc.baseline.pt_adrc.T_c == 3.0 and tc.baseline["T_c"] == 3.0
+    low = auv_marl.load_scenario("training_small", **{"team[0].initial_low[1]": -9})
+    assert low.team[0].initial_low == (15.0, -9.0, -7.0, 0.5)
+    assert isinstance(low.team[0].initial_low[1], float)
+    radius = auv_marl.load_scenario("training_small", **{"leader.reference.radius": 30.0,
+                                                         "sensing.range": 5.0})
+    assert radius.leader.reference["radius"] == 30.0 and radius.sensing.range == 5.0
+    assert radius.sensing.k_obstacles == base.sensing.k_obstacles  # a path keeps the rest
+    passed = auv_marl.load_scenario(base, **{"max_steps": 9, "reward.comm": 0.5})
+    assert passed.max_steps == 9 and passed.reward.comm == 0.5
+    assert passed.reward.formation == base.reward.formation
+    direction = auv_marl.load_scenario("coop_path_following",
+                                       **{"baseline.path_direction[1]": 1.0})
+    assert direction.baseline.coop_path_following.path_direction == (1.0, 1.0, 0.0)
+
+
+def test_nested_overrides_are_validated_together_and_applied_in_order():
+    rows = [[20.0, float(k), -5.0, 0.0] for k in range(4)]
+    resized = auv_marl.load_scenario("training_small", **{"team[0].initial_states": rows,
+                                                          "team[0].count": 4})
+    assert resized.n_followers == 4 and resized.team[0].initial_states[3] == (20.0, 3.0, -5.0,
+                                                                              0.0)
+    ordered = auv_marl.load_scenario("training_small", sensing={"range": 5.0},
+                                     **{"sensing.k_obstacles": 1})
+    assert ordered.sensing.range == 5.0 and ordered.sensing.k_obstacles == 1
+    with pytest.raises(ConfigError, match=r"team\[0\]: initial_states: expected 3 rows"):
+        auv_marl.load_scenario("training_small", **{"team[0].initial_states": rows})
+
+
+@pytest.mark.parametrize(("path", "value", "needles"), [
+    ("max_stepz", 5, ["override max_stepz", "scenario has no field 'max_stepz'", "n_followers"]),
+    ("team[0].cout", 4, ["override team[0].cout", "team[0] has no field 'cout'", "count"]),
+    ("team[1].count", 4, ["override team[1].count", "team[1]: index out of range", "1 item"]),
+    ("comm.channels[5].loss.p", 0.2, ["comm.channels[5]: index out of range"]),
+    ("comm.channels[0].los.p", 0.2, ["comm.channels[0] has no field 'los'"]),
+    ("comm.channels[0].loss.q", 0.2, ["comm.channels[0].loss.q"]),
+    ("leader.reference.centre.x", 1.0, ["leader.reference has no key 'centre'"]),
+    ("team.count", 4, ["override team.count", "team is a list"]),
+    ("sensing[0]", 4, ["override sensing[0]", "sensing has no field [0]"]),
+    ("leader.reference[0]", 4, ["leader.reference is a mapping"]),
+    ("ocean.current.speed", 1.0, ["ocean.current is null"]),
+    ("dt.x", 1.0, ["override dt.x", "dt is 0.1"]),
+    ("baseline.T_cc", 3.0, ["override baseline.T_cc", "baseline.T_cc: unknown key", "T_c"]),
+    ("baseline.T_c", "fast", ["override baseline.T_c", "baseline.T_c", "expected a number",
+                              "'fast'"]),
+    ("baseline.target[0]", 1.0, ["baseline.target is not set"]),
+    ("baseline.T_cc.x", 1.0, ["baseline.T_cc: unknown key", "T_c"]),
+    ("team[0].count", "four", ["override team[0].count", "team[0].count", "'four'"]),
+    ("team[0].count", 0, ["override team[0].count", "count", "expected >= 1"]),
+    ("comm..channels", 1, ["'comm..channels'", "not a key path"]),
+    ("team[-1].count", 1, ["'team[-1].count'", "not a key path"]),
+], ids=lambda case: case if isinstance(case, str) else None)
+def test_bad_override_paths_are_named(path, value, needles):
+    with pytest.raises(ConfigError) as caught:
+        auv_marl.load_scenario("training_small", **{path: value})
+    message = str(caught.value)
+    assert "training_small.yaml" in message, message
+    for needle in needles:
+        assert needle in message, f"{needle!r} not in {message!r}"
+
+
+def test_parse_override_reads_the_value_as_yaml():
+    assert parse_override("baseline.T_c=3.0") == ("baseline.T_c", 3.0)
+    assert parse_override("team[0].count = 4") == ("team[0].count", 4)
+    assert parse_override("comm.channels[0].loss={type: none}") == (
+        "comm.channels[0].loss", {"type": "none"})
+    assert parse_override("baseline.path_direction=[0, 1, 0]")[1] == [0, 1, 0]
+    assert parse_override_path("comm.channels[0].loss.p") == ("comm", "channels", 0, "loss", "p")
+    path, value = parse_override("comm.channels[0].loss.p=0.2")
+    assert auv_marl.load_scenario("training_small", **{path: value}).comm.channels[0].loss[
+        "p"] == 0.2
+    with pytest.raises(ConfigError, match="PATH=VALUE"):
+        parse_override("baseline.T_c")
+    with pytest.raises(ConfigError, match="not a key path"):
+        parse_override("baseline..T_c=1")
+    with pytest.raises(ConfigError, match="invalid YAML"):
+        parse_override("baseline.T_c=[1")

@@ -142,8 +142,9 @@ class ClfCbfFilter:
         scenario = env.scenario
         self._d_obs = self.obstacle_clearance
         if self._d_obs is None:
-            self._d_obs = float(scenario.baseline.get(
-                "safe_distance", max(scenario.vehicle_radius, scenario.collision_radius)))
+            safe = scenario.baseline.clf_cbf.safe_distance
+            self._d_obs = float(max(scenario.vehicle_radius, scenario.collision_radius)
+                                if safe is None else safe)
         self._d_veh = (scenario.collision_radius + 0.2 if self.vehicle_clearance is None
                        else self.vehicle_clearance)
         self._obstacles = spec.obstacles

@@ -57,6 +57,7 @@ from typing import Any
 
 import numpy as np
 
+from auv_marl.baseline_params import ConsensusParams
 from auv_marl.baselines.input_sets import paper_input_set, radial_projection
 from auv_marl.baselines.policy import action_size, register_policy
 from auv_marl.dynamics import computed_torque_auv5
@@ -123,7 +124,7 @@ class LMIConsensus:
         self._reference = spec.reference
         # R env steps per sample and T = R·dt, fixed at reset (read by the reproduction)
         self.sampling_steps = sampling_ratio(
-            float(spec.dt), self.sampling_period, env.scenario.baseline or {},
+            float(spec.dt), self.sampling_period, env.scenario.baseline.lmi_consensus,
             spec.leader.transmit_period_steps)
         self.period = self.sampling_steps * float(spec.dt)
         self._size = action_size(env)
@@ -268,11 +269,13 @@ class LMIConsensus:
 
 
 def sampling_ratio(
-    dt: float, sampling_period: float | None, baseline: dict, leader_period_steps: int
+    dt: float, sampling_period: float | None, baseline: ConsensusParams,
+    leader_period_steps: int
 ) -> int:
     """R = T / dt, the env steps per consensus sample (an integer ≥ 1).
 
-    T is ``sampling_period`` if given, else ``baseline["sampling_period"]``, else dt. The
+    T is ``sampling_period`` if given, else ``baseline.sampling_period`` (the scenario's
+    ``baseline:`` section), else dt. The
     leader must broadcast on the sampling grid (its period a multiple of R), so that every
     message a follower holds at a sample has an age of whole periods.
 
@@ -282,7 +285,7 @@ def sampling_ratio(
 
     """
     if sampling_period is None:
-        sampling_period = baseline.get("sampling_period", dt)
+        sampling_period = dt if baseline.sampling_period is None else baseline.sampling_period
     period = float(sampling_period)
     ratio = round(period / dt)
     if ratio < 1 or abs(ratio * dt - period) > 1e-9 * period:

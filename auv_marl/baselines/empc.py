@@ -187,9 +187,10 @@ class EMPCPolicy:
         spec = env.spec_core
         self._env, self._spec, self._size = env, spec, action_size(env)
         self.dt = spec.dt
-        base = env.scenario.baseline or {}
-        self.safe = float(base.get("safe_distance", spec.collision_radius))
-        self.h = float(base.get("obstacle_horizon", math.inf))
+        params = env.scenario.baseline.empc
+        self.safe = float(spec.collision_radius if params.safe_distance is None
+                          else params.safe_distance)
+        self.h = math.inf if params.obstacle_horizon is None else params.obstacle_horizon
         group = spec.groups[0]
         self.limits = np.asarray(group.input_limit, dtype=float)
         self.model, self.params = group.model, group.params_nominal

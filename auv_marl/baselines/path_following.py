@@ -79,7 +79,8 @@ class CoopPathFollowing:
                 raise ValueError(f"coop_path_following: model {group.model.name!r} not "
                                  "supported (needs 'kinematic_auv')")
         reference = scenario.leader.reference
-        missing = [k for k in ("path_speed", "path_direction") if k not in scenario.baseline]
+        params = scenario.baseline.coop_path_following
+        missing = [k for k in ("path_speed", "path_direction") if getattr(params, k) is None]
         if reference.get("type") != "line" or missing:
             raise ValueError("coop_path_following: needs a 'line' leader reference and "
                              f"baseline keys path_speed, path_direction (missing: {missing})")
@@ -88,8 +89,8 @@ class CoopPathFollowing:
             raise ValueError("coop_path_following: the graph has no follower-follower edges "
                              "to exchange γ over")
         self._size = action_size(env)
-        self.v_d = float(scenario.baseline["path_speed"])
-        d = np.asarray(scenario.baseline["path_direction"], float)
+        self.v_d = float(params.path_speed)
+        d = np.asarray(params.path_direction, float)
         self.direction = d / np.linalg.norm(d)
         self._yaw = float(np.arctan2(self.direction[1], self.direction[0]))
         offsets = np.asarray(spec.formation.offsets(0.0, self._yaw, np))

@@ -7,9 +7,10 @@ in-neighbours (node 0 = the virtual leader, for pinned agents), the formation de
 They transmit their state every step.
 
 Parameters (Table 4) are the defaults; ``t_c=None`` takes ``T_c`` from the scenario's
-``baseline:`` mapping (6 s in ``pt_adrc_spiral_dive``). The output bounds default to the
-paper's time-varying tube (:class:`~auv_marl.baselines.pt_adrc.utabf.SinusoidalBounds`,
-docs/baselines/pt_adrc.md); ``bounds=UNBOUNDED`` runs the unconstrained case (Remark 1).
+``baseline:`` section (``baseline_params.PTADRCParams``; 6 s in ``pt_adrc_spiral_dive``).
+The output bounds default to the paper's time-varying tube
+(:class:`~auv_marl.baselines.pt_adrc.utabf.SinusoidalBounds`, docs/baselines/pt_adrc.md);
+``bounds=UNBOUNDED`` runs the unconstrained case (Remark 1).
 """
 
 from __future__ import annotations
@@ -110,7 +111,8 @@ class PTADRCFamily:
             "channel 'state'")
         t_c = self.t_c
         if t_c is None:
-            t_c = float((env.scenario.baseline or {}).get("T_c", 6.0))
+            t_c = env.scenario.baseline.pt_adrc.T_c
+            t_c = 6.0 if t_c is None else float(t_c)
         self.t_c_used = t_c
         k_pt = pt_gain(self.h, t_c, self.beta1, self.beta2)
         k_law = {"pt_adrc": k_pt, "fixed_time": 1.0, "adrc": 0.0}[self.variant]
