@@ -15,7 +15,6 @@ import json
 import math
 import os
 import sys
-import time
 from pathlib import Path
 from typing import Any
 
@@ -23,6 +22,7 @@ import numpy as np
 
 from auv_marl.config import ConfigError
 from auv_marl.evaluation.spread import PerturbedStarts
+from auv_marl.rollout import FrameRecorder, TrajectoryRecorder, run_episode
 
 REPRODUCTIONS = {
     "empc": "auv_marl.evaluation.reproduce_empc",
@@ -53,67 +53,6 @@ def _jsonable(value: Any) -> Any:
     if isinstance(value, np.integer):
         return int(value)
     return value
-
-
-def run_episode(
-    env: Any,
-    policy: Any,
-    seed: int,
-    steps: int | None = None,
-    frames: list | None = None,
-    record: dict | None = None,
-) -> dict[str, Any]:
-    """Run one episode of ``env`` under ``policy``; returns the episode metrics.
-
-    Args:
-        env: A FormationEnv in control mode.
-        policy: A Policy.
-        seed: Episode seed.
-        steps: Stop after this many steps (default: the scenario's max_steps).
-        frames: If given, rgb frames are appended (env must have render_mode="rgb_array").
-        record: If given, filled with per-step ``positions``, ``leader`` and ``max_error``.
-
-    """
-    env.reset(seed=seed)
-    policy.reset(env, seed)
-    limit = env.scenario.max_steps if steps is None else steps
-    start = time.perf_counter()
-    if record is not None:
-        record.update(positions=[], leader=[], max_error=[], time=[], clearance=[],
-                      vehicle_distance=[])
-        record["obstacles"] = env.spec_core.obstacles.obstacles
-        record["vehicle_radius"] = env.scenario.vehicle_radius
-        record["collision_radius"] = env.scenario.collision_radius
-        record["agents"] = list(env.possible_agents)
-    for _ in range(limit):
-        if not env.agents:
-            break
-        actions = policy.act(env.local_views())
-        _, _, _, _, infos = env.step(actions)
-        if frames is not None:
-            frames.append(env.render())
-        if record is not None:
-            state = env.core_state
-            from auv_marl.envs import core
-
-            record["positions"].append(core.positions(env.spec_core, state, np))
-            record["leader"].append(np.asarray(state.leader[:3]))
-            record["max_error"].append(
-                max(i["formation_error"] for i in infos.values())
-                if infos and "formation_error" in next(iter(infos.values()))
-                else float("nan")
-            )
-            record["time"].append(state.step * env.scenario.dt)
-            for key in ("clearance", "vehicle_distance"):
-                name = "obstacle_clearance" if key == "clearance" else key
-                values = [i[name] for i in infos.values() if name in i]
-                record[key].append(min(values) if values else float("nan"))
-    metrics = env.episode_metrics()
-    metrics["wall_time_s"] = time.perf_counter() - start
-    metrics["policy"] = policy.name
-    metrics["policy_stats"] = policy.stats()
-    metrics["scenario"] = env.scenario.name
-    return metrics
 
 
 def _plot(record: dict, scenario: str, path: str) -> None:
@@ -357,15 +296,16 @@ def _run(args: argparse.Namespace) -> int:
     seed = env.scenario.seed if args.seed is None else args.seed
     policy = make_policy(args.policy)
     _check_policy_fits(env, policy, seed, f"policy {args.policy!r}")
-    frames: list | None = [] if args.video else None
-    record: dict | None = {} if args.plot else None
-    metrics = run_episode(env, policy, seed, args.steps, frames, record)
+    trajectory = TrajectoryRecorder(env) if args.plot else None
+    frames = FrameRecorder() if args.video else None
+    metrics = run_episode(env, policy, seed, args.steps,
+                          [hook for hook in (trajectory, frames) if hook is not None])
     if args.plot:
-        _plot(record, env.scenario.name, args.plot)
+        _plot(trajectory.data, env.scenario.name, args.plot)
     if args.video:
         from auv_marl.envs.render import write_gif
 
-        write_gif(frames, args.video, fps=max(1, int(round(1.0 / env.scenario.dt))))
+        write_gif(frames.frames, args.video, fps=max(1, int(round(1.0 / env.scenario.dt))))
     if args.json:
         print(json.dumps(_jsonable(metrics), sort_keys=True))
     else:

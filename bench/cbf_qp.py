@@ -30,8 +30,8 @@ import auv_marl
 from auv_marl.baselines import cbf, go_to_goal  # noqa: F401
 from auv_marl.baselines.policy import make_policy
 from auv_marl.baselines.qp import solve_projection_qp
-from auv_marl.cli import run_episode
 from auv_marl.evaluation.reproduce_lyap_opt import GOALS
+from auv_marl.rollout import run_episode
 
 CONFIGS = {
     "default": ({}, solve_projection_qp),

@@ -25,9 +25,9 @@ import numpy as np
 import auv_marl
 from auv_marl.baselines import cbf, go_to_goal, lyapunov, path_following  # noqa: F401
 from auv_marl.baselines.policy import make_policy
-from auv_marl.cli import run_episode
 from auv_marl.envs import core
 from auv_marl.evaluation.spread import PerturbedStarts, format_spread, rate, spread
+from auv_marl.rollout import run_episode
 
 GOALS = {"auv_1": [60.0, 33.0, -5.0], "auv_2": [60.0, 33.0, -5.0]}
 """Shared rendezvous beyond the box of scenario B (the straight lines cross the box)."""

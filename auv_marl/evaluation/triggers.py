@@ -19,6 +19,10 @@ from typing import Any
 
 import numpy as np
 
+from auv_marl.baselines.broadcast_triggers import TriggeredPolicy
+from auv_marl.registry import make_env
+from auv_marl.rollout import run_episode
+
 EVAL_SEED_OFFSET = 100_000
 PERIODIC_SWEEP = (1, 2, 3, 4, 6, 8, 12)
 DEVIATION_SWEEP = (0.02, 0.05, 0.1, 0.2, 0.4, 0.8)
@@ -27,8 +31,6 @@ METRICS = ("transmission_rate", "formation_rmse", "min_clearance", "collisions")
 
 def make_trigger_policy(spec: str) -> Any:
     """Policy for a trigger spec: ``learned[:PATH]``, ``always``, ``periodic:K``, ``et:EPS``."""
-    from auv_marl.baselines.broadcast_triggers import TriggeredPolicy
-
     if spec == "learned" or spec.startswith("learned:"):
         from auv_marl.training.learned import LearnedTrigger
 
@@ -58,14 +60,10 @@ def episode_seeds(episodes: int, seed: int) -> list[int]:
 
 def run_trigger_episodes(scenario: str, spec: str, seeds: list[int]) -> list[dict[str, float]]:
     """Run one held-out episode per seed under one trigger; the METRICS of each episode."""
-    import auv_marl
-    from auv_marl.cli import run_episode
-
     policy = make_trigger_policy(spec)
     rows = []
     for episode_seed in seeds:
-        env = auv_marl.make_env(scenario)
-        metrics = run_episode(env, policy, episode_seed)
+        metrics = run_episode(make_env(scenario), policy, episode_seed)
         rows.append({m: float(metrics[m]) for m in METRICS})
     return rows
 

@@ -14,8 +14,8 @@ import auv_marl
 from auv_marl.baselines import cbf, go_to_goal  # noqa: F401  (registers the policies)
 from auv_marl.baselines.policy import make_policy
 from auv_marl.baselines.qp import solve_projection_qp
-from auv_marl.cli import run_episode
 from auv_marl.evaluation.spread import PerturbedStarts, rate
+from auv_marl.rollout import run_episode
 
 GOALS = {"auv_1": [60.0, 33.0, -5.0], "auv_2": [60.0, 33.0, -5.0]}  # beyond the box of B
 STEPS = 240  # the nominal first enters an obstacle at step 212 (seed 0)

@@ -34,7 +34,6 @@ from auv_marl.baselines.obstacle_constraints import (
     one_step_deviation,
     slots_for,
 )
-from auv_marl.cli import run_episode
 from auv_marl.comm import ChannelSpec, channel_step, init_channel_state, sample_channel_noise
 from auv_marl.comm.delay import FixedDelay, NoDelay
 from auv_marl.comm.graph import Graph
@@ -42,6 +41,7 @@ from auv_marl.comm.loss import BernoulliLoss, NoLoss
 from auv_marl.dynamics import get_model
 from auv_marl.evaluation.reproduce_empc import _episode, claim_holds
 from auv_marl.evaluation.spread import PerturbedStarts
+from auv_marl.rollout import run_episode
 from auv_marl.world.obstacles import make_obstacles
 
 STEPS = 40

@@ -10,8 +10,8 @@ import pytest
 import auv_marl
 from auv_marl.baselines import lyapunov  # noqa: F401  (registers the policy)
 from auv_marl.baselines.policy import make_policy
-from auv_marl.cli import run_episode
 from auv_marl.evaluation.spread import PerturbedStarts, rate
+from auv_marl.rollout import run_episode
 
 STEPS = 300  # 3 s of the spiral dive (dt = 0.01 s)
 SWEEP_STEPS = 300  # the tracked point converges with rate ≈ k_e = 0.5 1/s

@@ -7,8 +7,8 @@ import pytest
 import auv_marl
 from auv_marl.baselines import path_following  # noqa: F401  (registers the policy)
 from auv_marl.baselines.policy import make_policy
-from auv_marl.cli import run_episode
 from auv_marl.evaluation.spread import PerturbedStarts, rate
+from auv_marl.rollout import run_episode
 
 STEPS = 350
 STARTS = PerturbedStarts()  # 10 episode seeds (loss draws too), initial positions jittered

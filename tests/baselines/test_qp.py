@@ -13,7 +13,7 @@ from auv_marl.baselines import cbf, go_to_goal  # noqa: F401  (registers the pol
 from auv_marl.baselines import qp as qp_module
 from auv_marl.baselines.policy import make_policy
 from auv_marl.baselines.qp import solve_projection_qp
-from auv_marl.cli import run_episode
+from auv_marl.rollout import run_episode
 
 GOALS = {"auv_1": [60.0, 33.0, -5.0], "auv_2": [60.0, 33.0, -5.0]}
 

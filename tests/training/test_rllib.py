@@ -85,7 +85,8 @@ def _check_learned_trigger_reads_the_checkpoint(final, capsys):
     from ray.rllib.core.rl_module.rl_module import RLModule
 
     import auv_marl
-    from auv_marl.cli import main, run_episode
+    from auv_marl.cli import main
+    from auv_marl.rollout import run_episode
     from auv_marl.training.learned import RLLIB_MODULE_DIR, LearnedTrigger
 
     module = RLModule.from_checkpoint(str(final / RLLIB_MODULE_DIR / "shared"))

@@ -117,7 +117,7 @@ def test_bundled_train_config_loads_and_rejects_unknown_keys(tmp_path):
 
 
 def test_learned_trigger_policy_runs_in_formation_env(tmp_path):
-    from auv_marl.cli import run_episode
+    from auv_marl.rollout import run_episode
     from auv_marl.training.learned import LearnedTrigger
 
     config = TrainConfig(n_envs=2, total_timesteps=64, log_dir=str(tmp_path),
@@ -148,7 +148,7 @@ def test_a_directory_is_read_as_an_rllib_checkpoint_and_needs_the_extra(tmp_path
 def test_bundled_trigger_saves_messages_without_losing_the_formation():
     """The shipped policy must sit on the trade-off: far fewer messages, similar accuracy."""
     from auv_marl.baselines.broadcast_triggers import TriggeredPolicy
-    from auv_marl.cli import run_episode
+    from auv_marl.rollout import run_episode
     from auv_marl.training.learned import BUNDLED_TRIGGER, LearnedTrigger
 
     assert BUNDLED_TRIGGER.exists()

@@ -7,8 +7,8 @@ import pytest
 
 import auv_marl
 from auv_marl.baselines.broadcast_triggers import TriggeredPolicy, parse_trigger
-from auv_marl.cli import run_episode
 from auv_marl.evaluation.triggers import dominated_by, evaluate
+from auv_marl.rollout import run_episode
 
 
 def _run(trigger, seed=5, steps=120):
