@@ -6,8 +6,8 @@ Two loops over the same functional env (``auv_marl.functional``):
   solver-backed or learned) acts on the agents' LocalViews of a ``FormationEnv``; hooks
   record what the caller needs after every step (:class:`TrajectoryRecorder` for plots,
   :class:`FrameRecorder` for videos).
-- :func:`scan_episode`, the compiled loop: a pure controller (:data:`PureController`) and
-  the env step
+- :func:`scan_episode`, the compiled loop: a pure controller
+  (``baselines.pure.PureController``) and the env step
   run inside one ``jax.lax.scan`` (jit and vmap it over keys to run many episodes at once);
   a pure ``record(state, obs, reward, info)`` gives the per-step outputs.
 """
@@ -109,18 +109,9 @@ class FrameRecorder:
         self.frames.append(env.render())
 
 
-PureController = Callable[..., tuple]
-"""``act(spec, state, policy_state, key, xp) -> (controls, transmit, policy_state)``.
-
-``state`` is the ``functional.EnvState``; ``controls`` one (n_g, input_dim_g) array per group
-in physical units (saturated by the env), ``transmit`` the (N,) bool broadcast decisions.
-"""
-
-
 def scan_episode(
     spec: Any,
-    act: PureController,
-    policy_state: Any,
+    controller: Any,
     key: Any,
     n_steps: int,
     record: Callable[..., Any] | None = None,
@@ -129,8 +120,7 @@ def scan_episode(
 
     Args:
         spec: ``functional.build(...)`` of the scenario.
-        act: Pure controller (see :data:`PureController`), traced with ``xp = jax.numpy``.
-        policy_state: Its initial state (a pytree).
+        controller: A ``baselines.pure.PureController`` (traced with ``xp = jax.numpy``).
         key: JAX PRNG key of the episode (reset, every step's noise and the controller's).
         n_steps: Steps to run (static). Steps after the episode ended leave the state as it
             was (``done`` stays True in the outputs).
@@ -144,12 +134,14 @@ def scan_episode(
     jax, jnp = functional.jax_namespace()
     record = record or (lambda state, obs, reward, info: reward)
     reset_key, key = jax.random.split(key)
-    state, obs = functional.reset(spec, reset_key)
+    state, _ = functional.reset(spec, reset_key)
+    policy_state = controller.init(spec, state, jnp)
 
     def body(carry, step_key):
         state, policy_state, done = carry
         act_key, env_key = jax.random.split(step_key)
-        controls, transmit, new_policy_state = act(spec, state, policy_state, act_key, jnp)
+        controls, transmit, new_policy_state = controller.act(spec, state, policy_state,
+                                                              act_key, jnp)
         new_state, obs, reward, terminated, truncated, info = functional.step_controls(
             spec, state, controls, transmit, env_key
         )
@@ -169,7 +161,6 @@ def scan_episode(
 
 __all__ = [
     "FrameRecorder",
-    "PureController",
     "StepHook",
     "TrajectoryRecorder",
     "run_episode",

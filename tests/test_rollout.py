@@ -7,7 +7,7 @@ import numpy as np
 import auv_marl
 from auv_marl import functional
 from auv_marl.baselines import make_policy
-from auv_marl.baselines.formation_pd import kinematic_formation_controls
+from auv_marl.baselines.pure import FormationPDController
 from auv_marl.rollout import FrameRecorder, TrajectoryRecorder, run_episode, scan_episode
 
 
@@ -24,20 +24,29 @@ def test_host_loop_hooks_see_every_step():
     assert frames.frames[0].ndim == 3 and frames.frames[0].dtype == np.uint8
 
 
-def _pd(spec, state, policy_state, key, xp):
-    controls = kinematic_formation_controls(spec, state.core, xp)
-    return controls, xp.ones(spec.n_followers, bool), policy_state
+_pd = FormationPDController()
 
 
-def _zero(spec, state, policy_state, key, xp):
-    controls = tuple(xp.zeros((g.count, g.model.input_dim)) for g in spec.groups)
-    return controls, xp.ones(spec.n_followers, bool), policy_state
+class _Zero:
+    """Negative control: no input at all."""
+
+    name = "zero"
+
+    def init(self, spec, state, xp):
+        return ()
+
+    def act(self, spec, state, policy_state, key, xp):
+        controls = tuple(xp.zeros((g.count, g.model.input_dim)) for g in spec.groups)
+        return controls, xp.ones(spec.n_followers, bool), policy_state
+
+
+_zero = _Zero()
 
 
 def _final_error(spec, act, keys, steps):
     def one(key):
         _, _, errors, done = scan_episode(
-            spec, act, (), key, steps,
+            spec, act, key, steps,
             record=lambda state, obs, reward, info: jnp.mean(info.terms.formation_error))
         return errors[-1], done
 
@@ -58,6 +67,6 @@ def test_scan_loop_runs_a_pure_controller_over_many_episodes():
 def test_scan_loop_freezes_the_state_after_the_episode_ends():
     spec = functional.build("training_small", max_steps=5)
     state, _, rewards, done = jax.jit(
-        lambda k: scan_episode(spec, _pd, (), k, 8))(jax.random.PRNGKey(1))
+        lambda k: scan_episode(spec, _pd, k, 8))(jax.random.PRNGKey(1))
     assert np.asarray(done).tolist() == [False] * 4 + [True] * 4
     assert int(state.core.step) == 5

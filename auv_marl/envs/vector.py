@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from auv_marl import functional
+from auv_marl.baselines.pure import PureController, list_pure_controllers
 from auv_marl.envs.build import build_core_spec
 from auv_marl.scenario import Scenario, load_scenario
 
@@ -31,10 +32,13 @@ class BatchedFormationEnv:
         seed: Base seed; copy ``e`` uses ``jax.random.fold_in(PRNGKey(seed), e)``.
         **overrides: Scenario overrides (see ``load_scenario``).
 
+        action_mode: ``"control"`` or ``"trigger"``.
+        base_controller: Trigger mode: the ``baselines.pure.PureController`` that computes
+            the control inside the jitted step (its state is reset with each episode).
+
     Shapes: observations ``(n_envs, N, obs_dim)`` float32; actions ``(n_envs, N, m + 1)``
     in [-1, 1] (last component: transmit if > 0) in control mode, ``(n_envs, N, 1)`` with
-    values 0/1 (transmit) in trigger mode, where ``base_controls(spec, state, jnp)`` computes
-    the control inside the jitted step; rewards ``(n_envs, N)``; ``terminated``
+    values 0/1 (transmit) in trigger mode; rewards ``(n_envs, N)``; ``terminated``
     and ``truncated`` ``(n_envs,)`` bool (episode-level: the whole team ends together).
 
     """
@@ -47,23 +51,23 @@ class BatchedFormationEnv:
         n_envs: int = 64,
         seed: int = 0,
         action_mode: str = "control",
-        base_controls: Any = None,
+        base_controller: Any = None,
         **overrides: Any,
     ) -> None:
         if n_envs < 1:
             raise ValueError(f"n_envs: expected >= 1, got {n_envs}")
         if action_mode not in ("control", "trigger"):
             raise ValueError(f"action_mode: expected 'control' or 'trigger', got {action_mode!r}")
-        if action_mode == "trigger" and base_controls is None:
+        if action_mode == "trigger" and not isinstance(base_controller, PureController):
             raise ValueError(
-                "action_mode='trigger' needs base_controls(spec, state, xp) -> controls per "
-                "group (a pure base controller, e.g. "
-                "auv_marl.baselines.formation_pd.kinematic_formation_controls)"
+                "action_mode='trigger' needs base_controller, a pure controller "
+                f"(auv_marl.baselines.pure: {', '.join(list_pure_controllers())}); got "
+                f"{base_controller!r}"
             )
         jax, jnp = functional.jax_namespace()
         self._jax, self._jnp = jax, jnp
         self.action_mode = action_mode
-        self.base_controls = base_controls
+        self.base_controller = base_controller
         self.scenario = load_scenario(scenario, **overrides)
         self.spec = build_core_spec(self.scenario)
         self.n_envs = n_envs
@@ -72,26 +76,48 @@ class BatchedFormationEnv:
         self.obs_dim = self.spec.obs_dim
         self.action_dim = self.spec.max_input_dim + 1 if action_mode == "control" else 1
         self._key = jax.random.PRNGKey(seed)
-        spec = self.spec
-        self._reset_fn = jax.jit(jax.vmap(lambda key: functional.reset(spec, key)))
+        self._reset_fn = jax.jit(jax.vmap(self._reset_one))
         self._step_fn = jax.jit(jax.vmap(self._step_one))
-        self._reset_done_fn = jax.jit(
-            jax.vmap(lambda s, o, d, k: functional.auto_reset(spec, s, o, d, k))
-        )
+        self._reset_done_fn = jax.jit(jax.vmap(self._reset_where))
         self._state = None
 
-    def _step_one(self, state, key, actions):
-        """One copy's step: ``(state, obs, reward, terminated, truncated)``."""
-        spec = self.spec
+    def _policy_init(self, state):
+        if self.base_controller is None:
+            return ()
+        return self.base_controller.init(self.spec, state, self._jnp)
+
+    def _reset_one(self, key):
+        """One copy's fresh episode: ``((state, base-controller state), obs)``."""
+        state, obs = functional.reset(self.spec, key)
+        return (state, self._policy_init(state)), obs
+
+    def _reset_where(self, carry, obs, done, key):
+        """``functional.auto_reset`` of one copy, the base controller restarted with it."""
+        state, policy_state = carry
+        state, obs = functional.auto_reset(self.spec, state, obs, done, key)
+        fresh = self._policy_init(state)
+        policy_state = self._jax.tree_util.tree_map(
+            lambda new, old: self._jnp.where(done, new, old), fresh, policy_state)
+        return (state, policy_state), obs
+
+    def _step_one(self, carry, key, actions):
+        """One copy's step: ``(carry, obs, reward, terminated, truncated)``.
+
+        The carry is ``(functional.EnvState, base-controller state)``.
+        """
+        state, policy_state = carry
+        spec, jnp = self.spec, self._jnp
         if self.action_mode == "trigger":
-            controls = self.base_controls(spec, state.core, self._jnp)
+            key, control_key = self._jax.random.split(key)
+            controls, _, policy_state = self.base_controller.act(
+                spec, state, policy_state, control_key, jnp)
             transmit = actions[..., 0] > 0.5
         else:
-            controls, transmit = functional.split_actions(spec, actions, self._jnp)
+            controls, transmit = functional.split_actions(spec, actions, jnp)
         state, obs, reward, terminated, truncated, _ = functional.step_controls(
             spec, state, controls, transmit, key
         )
-        return state, obs, reward, terminated, truncated
+        return (state, policy_state), obs, reward, terminated, truncated
 
     # ---------------------------------------------------------------- public API
     def reset(self, seed: int | None = None):
@@ -140,9 +166,14 @@ class BatchedFormationEnv:
     @property
     def state(self):
         """The batched core state (``CoreState`` pytree with a leading env axis)."""
-        return None if self._state is None else self._state.core
+        return None if self._state is None else self._state[0].core
 
     @property
     def episode_state(self):
         """The batched ``functional.EnvState`` (core state and per-episode model parameters)."""
-        return self._state
+        return None if self._state is None else self._state[0]
+
+    @property
+    def base_controller_state(self):
+        """The batched state of the trigger-mode base controller (``()`` if none)."""
+        return None if self._state is None else self._state[1]

@@ -9,7 +9,8 @@ that ended the episode) in ``infos``, and ``TimeLimit.truncated = True`` when th
 one (auto-reset inside the jitted step).
 
 In ``action_mode="trigger"`` the action is Discrete(2) and the base controller runs inside
-the jitted step (``base_controls``, a pure function), so training never leaves JAX per step.
+the jitted step (``base_controller``, a ``baselines.pure.PureController``), so training never
+leaves JAX per step.
 """
 
 from __future__ import annotations
@@ -30,16 +31,17 @@ class JaxFormationVecEnv(VecEnv):
         scenario: Bundled scenario name, path or Scenario.
         n_envs: Number of env copies (rows = n_envs × agents).
         seed: Seed of the batched env (copy e uses its own key derived from it).
-        action_mode: ``"trigger"`` (Discrete(2), needs ``base_controls``) or ``"control"``.
-        base_controls: Pure base controller ``(spec, state, xp) -> controls per group``.
+        action_mode: ``"trigger"`` (Discrete(2), needs ``base_controller``) or ``"control"``.
+        base_controller: The pure base controller of trigger mode.
         **overrides: Scenario overrides.
     """
 
     def __init__(self, scenario: Any = "training_small", n_envs: int = 64, seed: int = 0,
-                 action_mode: str = "trigger", base_controls: Any = None,
+                 action_mode: str = "trigger", base_controller: Any = None,
                  **overrides: Any) -> None:
         self.batched = BatchedFormationEnv(scenario, n_envs=n_envs, seed=seed,
-                                           action_mode=action_mode, base_controls=base_controls,
+                                           action_mode=action_mode,
+                                           base_controller=base_controller,
                                            **overrides)
         self.n_copies = n_envs
         self.n_agents = self.batched.n_agents

@@ -7,7 +7,8 @@ one PPO policy shared by all agents of the team (parameter sharing). ``engine: r
 
 - ``adapter: jax`` — :class:`~auv_marl.training.jax_vec_env.JaxFormationVecEnv`: every agent
   of every batched JAX env copy is one row; in trigger mode the base controller runs inside
-  the jitted step (the pure ``kinematic_formation_controls`` law), or
+  the jitted step (the train config's ``base_controller``, a pure controller of
+  ``baselines.pure``: ``formation_pd`` by default, ``drpsc``, ``ftsmc``, ``smc``), or
 - ``adapter: supersuit`` — the standard PettingZoo route: SuperSuit's
   ``pettingzoo_env_to_vec_env_v1`` + ``concat_vec_envs_v1`` over FormationEnv.
 
@@ -24,6 +25,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from auv_marl.baselines.pure import list_pure_controllers, make_pure_controller
 from auv_marl.config import ConfigError, from_mapping, load_yaml
 from auv_marl.scenario import load_scenario
 
@@ -68,6 +70,7 @@ class TrainConfig:
 
     scenario: str = "training_small"
     action_mode: str = "trigger"  # "trigger" (Discrete transmit decision) or "control"
+    base_controller: str = "formation_pd"  # trigger mode, jax adapter: a pure controller
     adapter: str = "jax"  # "jax" (native batched VecEnv) or "supersuit"
     engine: str = "sb3"  # "sb3" (stable-baselines3) or "rllib" (Ray RLlib)
     n_envs: int = 128
@@ -84,6 +87,9 @@ class TrainConfig:
             raise ValueError(f"action_mode: expected trigger or control, got {self.action_mode!r}")
         if self.adapter not in ("jax", "supersuit"):
             raise ValueError(f"adapter: expected jax or supersuit, got {self.adapter!r}")
+        if self.base_controller not in list_pure_controllers():
+            raise ValueError(f"base_controller: expected one of {list_pure_controllers()}, "
+                             f"got {self.base_controller!r}")
         if self.engine not in ENGINES:
             raise ValueError(f"engine: expected one of {ENGINES}, got {self.engine!r}")
         for name in ("n_envs", "total_timesteps", "checkpoint_every"):
@@ -124,12 +130,12 @@ def make_vec_env(config: TrainConfig):
     from stable_baselines3.common.vec_env import VecMonitor
 
     if config.adapter == "jax":
-        from auv_marl.baselines.formation_pd import kinematic_formation_controls
         from auv_marl.training.jax_vec_env import JaxFormationVecEnv
 
-        base = kinematic_formation_controls if config.action_mode == "trigger" else None
+        base = (make_pure_controller(config.base_controller)
+                if config.action_mode == "trigger" else None)
         vec = JaxFormationVecEnv(config.scenario, n_envs=config.n_envs, seed=config.seed,
-                                 action_mode=config.action_mode, base_controls=base,
+                                 action_mode=config.action_mode, base_controller=base,
                                  **config.overrides)
     else:
         vec = supersuit_vec_env(config.scenario, config.n_envs, config.action_mode,

@@ -158,10 +158,10 @@ def test_batched_env_auto_resets_and_copies_differ():
 
 
 def test_batched_trigger_actions_must_be_0_or_1():
-    from auv_marl.baselines.formation_pd import kinematic_formation_controls
+    from auv_marl.baselines.pure import FormationPDController
 
     env = BatchedFormationEnv("training_small", n_envs=2, seed=0, action_mode="trigger",
-                              base_controls=kinematic_formation_controls)
+                              base_controller=FormationPDController())
     env.reset()
     actions = np.ones((2, 3, 1), np.float32)
     actions[1, 2, 0] = 7.0

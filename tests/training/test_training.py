@@ -8,12 +8,13 @@ pytest.importorskip("stable_baselines3")
 from stable_baselines3 import PPO  # noqa: E402
 
 import auv_marl  # noqa: E402
-from auv_marl.baselines.formation_pd import kinematic_formation_controls  # noqa: E402
+from auv_marl.baselines.pure import FormationPDController  # noqa: E402
 from auv_marl.training.jax_vec_env import JaxFormationVecEnv  # noqa: E402
 from auv_marl.training.train import (  # noqa: E402
     PPOConfig,
     TrainConfig,
     load_train_config,
+    make_vec_env,
     supersuit_vec_env,
     train,
 )
@@ -21,7 +22,7 @@ from auv_marl.training.train import (  # noqa: E402
 
 def _vec(n_envs=2, max_steps=6):
     return JaxFormationVecEnv("training_small", n_envs=n_envs, seed=0, action_mode="trigger",
-                              base_controls=kinematic_formation_controls, max_steps=max_steps)
+                              base_controller=FormationPDController(), max_steps=max_steps)
 
 
 def test_jax_vec_env_rows_truncation_and_terminal_observation():
@@ -39,6 +40,28 @@ def test_jax_vec_env_rows_truncation_and_terminal_observation():
         assert info["TimeLimit.truncated"] is True, "a timeout must bootstrap"
         assert info["terminal_observation"].shape == obs.shape[1:]
     assert not np.allclose(infos[0]["terminal_observation"], obs[0]), "next obs is the reset one"
+
+
+def test_paper_controller_as_the_jitted_base_controller(tmp_path):
+    """``base_controller: drpsc`` in a train config: the [DRPSC] team controller runs inside
+    the jitted trigger-mode step, its state (PTSO, METM counters) restarts with each episode."""
+    config = TrainConfig(scenario="drpsc_auv_usv", base_controller="drpsc", n_envs=2,
+                         log_dir=str(tmp_path), overrides={"max_steps": 30})
+    vec = make_vec_env(config)
+    vec.reset()
+    batched = vec.venv.batched
+    for step in range(30):
+        vec.step_async(np.zeros(vec.num_envs, dtype=int))
+        obs, rewards, dones, _ = vec.step_wait()
+        assert np.all(np.isfinite(obs)) and np.all(np.isfinite(rewards))
+        if step == 28:
+            counts = [np.asarray(t.count) for t in batched.base_controller_state.trigger]
+    assert dones.all(), "max_steps = 30 ends every copy"
+    assert all(c.sum() > 0 for c in counts), "the actuator triggers fired during the episode"
+    fresh = [np.asarray(t.count) for t in batched.base_controller_state.trigger]
+    assert all(not c.any() for c in fresh), "the auto-reset restarts the base controller"
+    with pytest.raises(ValueError, match="base_controller: expected one of"):
+        TrainConfig(base_controller="pt_adrc_typo")
 
 
 def test_jax_vec_env_team_reward_is_shared_and_transmission_matters():

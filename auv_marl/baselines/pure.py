@@ -1,0 +1,164 @@
+"""Pure controllers: closed-form laws as functions of the episode state, for compiled loops.
+
+A :class:`PureController` runs inside ``jax.jit`` / ``lax.scan`` (``xp = jax.numpy``) and on
+the numpy host alike: ``init(spec, state, xp)`` gives its state at the episode start and
+``act(spec, state, policy_state, key, xp)`` its physical controls per group, the transmit
+decisions and the next policy state. It reads only onboard information of the
+``functional.EnvState`` (own states, held messages, the leader estimate the core builds from
+them). It is the base controller of the batched env's trigger mode
+(``BatchedFormationEnv(action_mode="trigger", base_controller=...)``, a train config's
+``base_controller:``) and the controller of ``rollout.scan_episode``.
+
+Registered (:func:`make_pure_controller`):
+
+- ``formation_pd``: the kinematic-AUV formation law of ``FormationPD``
+  (``formation_pd.kinematic_formation_controls``);
+- ``drpsc``, ``ftsmc``, ``smc``: the team controller of [DRPSC] (``drpsc.TeamController``,
+  the same pure step the ``drpsc`` Policy runs: PTSO leader observer, sliding-mode law,
+  PTADS, memory event-triggered actuator updates), with its comparator laws.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+from auv_marl import functional
+from auv_marl.baselines.drpsc.fast_loop import held_leader
+from auv_marl.baselines.drpsc.policy import check_scenario, team_controller
+from auv_marl.baselines.formation_pd import kinematic_formation_controls
+from auv_marl.comm import sample_channel_noise
+from auv_marl.envs import core
+
+
+@runtime_checkable
+class PureController(Protocol):
+    """A controller written as pure functions of the episode state (see the module doc)."""
+
+    name: str
+
+    def init(self, spec: Any, state: functional.EnvState, xp: Any) -> Any:
+        """Policy state at the start of the episode ``state`` (a pytree; ``()`` if none)."""
+
+    def act(self, spec: Any, state: functional.EnvState, policy_state: Any, key: Any,
+            xp: Any) -> tuple:
+        """``(controls per group [physical units], transmit (N,) bool, new policy state)``.
+
+        ``key`` is a JAX PRNG key under JAX, a numpy Generator under numpy (the controller's
+        own randomness, e.g. its private network).
+        """
+
+
+@dataclass(frozen=True)
+class FormationPDController:
+    """The kinematic-AUV formation PD law (``FormationPD``), stateless; transmits every step.
+
+    Attributes:
+        k_p: Position gain [1/s].
+        k_psi: Heading gain [1/s].
+
+    """
+
+    k_p: float = 0.8
+    k_psi: float = 1.5
+    name: str = "formation_pd"
+
+    def init(self, spec: Any, state: functional.EnvState, xp: Any) -> tuple:
+        """No policy state."""
+        kinematic_formation_controls(spec, state.core, xp)  # raises for vehicles it cannot drive
+        return ()
+
+    def act(self, spec: Any, state: functional.EnvState, policy_state: Any, key: Any,
+            xp: Any) -> tuple:
+        """Commands [u, v, w, r] of every follower; transmit on."""
+        controls = kinematic_formation_controls(spec, state.core, xp, self.k_p, self.k_psi)
+        return controls, xp.ones(spec.n_followers, dtype=bool), policy_state
+
+
+@dataclass(frozen=True)
+class DRPSCController:
+    """The [DRPSC] team controller (or a comparator law) as a pure controller.
+
+    Each step: the held leader message of the env's ``state`` channel (age-advanced) feeds
+    the PTSO observer, whose estimates travel on the controller's own estimate channel; the
+    sliding-mode law with PTADS gives τ, which reaches the actuators only at the trigger's
+    events (held between them). Followers do not broadcast their state (``transmit`` off),
+    as in the ``drpsc`` Policy's default.
+
+    Attributes:
+        law: ``"drpsc"``, ``"ftsmc"`` or ``"smc"``.
+        trigger: ``"memory"`` (METM) or ``"relative"`` (memoryless relative + absolute).
+
+    """
+
+    law: str = "drpsc"
+    trigger: str = "memory"
+    name: str = "drpsc"
+    _controllers: dict = field(default_factory=dict, compare=False, repr=False)
+
+    def controller(self, spec: Any):
+        """The ``TeamController`` of ``spec`` (built once per spec)."""
+        if id(spec) not in self._controllers:
+            check_scenario(spec, self.name)
+            self._controllers.clear()
+            self._controllers[id(spec)] = (spec, team_controller(spec, self.law, self.trigger))
+        return self._controllers[id(spec)][1]
+
+    def init(self, spec: Any, state: functional.EnvState, xp: Any) -> Any:
+        """PTSO χ̂(0) (the paper's initial estimates, else the first leader message)."""
+        controller = self.controller(spec)
+        policy_state = controller.init(np.zeros(8))
+        if controller.observer.initial is None:
+            leader, valid = held_leader(spec, state.core, xp)
+            first = xp.sum(xp.where(valid[:, None] & (xp.cumsum(valid) == 1)[:, None],
+                                    leader, 0.0), axis=0)  # the first follower holding one
+            estimate = xp.zeros_like(xp.asarray(policy_state.observer.estimate)) + first
+            policy_state = policy_state._replace(
+                observer=policy_state.observer._replace(estimate=estimate))
+        return policy_state
+
+    def act(self, spec: Any, state: functional.EnvState, policy_state: Any, key: Any,
+            xp: Any) -> tuple:
+        """Held actuator commands of every follower; transmit off."""
+        controller = self.controller(spec)
+        random, _ = functional.random_and_namespace(key)
+        leader, valid = held_leader(spec, state.core, xp)
+        policy_state = controller.step(
+            policy_state, state.core.step, core.positions(spec, state.core, xp), leader, valid,
+            state.core.groups, sample_channel_noise(random, spec.n_followers + 1), xp)
+        controls = tuple(
+            fraction * xp.asarray(group.input_limit)
+            for fraction, group in zip(controller.actions(policy_state, xp), spec.groups))
+        return controls, xp.zeros(spec.n_followers, dtype=bool), policy_state
+
+
+_PURE = {
+    "formation_pd": FormationPDController,
+    "drpsc": lambda **kw: DRPSCController(**{"law": "drpsc", **kw}),
+    "ftsmc": lambda **kw: DRPSCController(**{"law": "ftsmc", "name": "ftsmc", **kw}),
+    "smc": lambda **kw: DRPSCController(**{"law": "smc", "name": "smc", **kw}),
+}
+
+
+def list_pure_controllers() -> list[str]:
+    """Names of the registered pure controllers."""
+    return sorted(_PURE)
+
+
+def make_pure_controller(name: str, **params: Any) -> PureController:
+    """The registered pure controller ``name`` with ``params``."""
+    if name not in _PURE:
+        raise ValueError(f"pure controller {name!r}: unknown (registered: "
+                         f"{', '.join(list_pure_controllers())})")
+    return _PURE[name](**params)
+
+
+__all__ = [
+    "DRPSCController",
+    "FormationPDController",
+    "PureController",
+    "list_pure_controllers",
+    "make_pure_controller",
+]
