@@ -1,9 +1,12 @@
-"""PPO training throughput: native JAX VecEnv adapter vs SuperSuit over FormationEnv.
+"""PPO training throughput: SuperSuit over FormationEnv, the native JAX VecEnv, compiled PPO.
 
-Same scenario (training_small, trigger mode), same PPO settings, same number of env copies,
-measured in one process: environment steps (rows = agents × copies) per second of
-``model.learn``, the median of REPEATS runs each, after one warm-up run per adapter (JIT
-compile excluded).
+Same scenario (training_small, trigger mode), same number of env copies, measured in one
+process, in agent-steps per second (SB3 rows = agents × copies): SB3 PPO's ``model.learn``
+through SuperSuit (the reference) and through the native JAX VecEnv, the median of REPEATS
+runs each after one warm-up run (JIT compile excluded); then the fully compiled PPO of
+``auv_marl.training.jax_ppo`` (env, base controller and update in one jitted program; the
+median of REPEATS timed runs after the compiling one) with the ``formation_pd`` base
+controller on training_small and the [DRPSC] team controller on drpsc_auv_usv.
 
 Usage: python bench/train_throughput.py [--timesteps 12288] [--n-envs 16] [--repeats 3]
 """
@@ -15,6 +18,7 @@ import statistics
 import tempfile
 import time
 
+from auv_marl.training.jax_ppo import JaxPPOConfig, make_train
 from auv_marl.training.train import PPOConfig, TrainConfig, make_vec_env
 
 
@@ -36,6 +40,27 @@ def rate(adapter: str, n_envs: int, timesteps: int, repeats: int) -> float:
     return statistics.median(rates)
 
 
+def compiled_rate(scenario: str, base: str, n_envs: int, repeats: int) -> float:
+    """Agent-steps/s of the compiled PPO (median of ``repeats`` runs after the compile)."""
+    import jax
+
+    from auv_marl import functional
+
+    config = JaxPPOConfig(scenario=scenario, base_controller=base, n_envs=n_envs, n_steps=32,
+                          n_updates=8, n_epochs=2)
+    train = jax.jit(make_train(config))
+    key = jax.random.PRNGKey(0)
+    jax.block_until_ready(train(key))
+    agents = functional.build(scenario).n_followers
+    steps = config.n_updates * config.n_steps * n_envs * agents
+    rates = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        jax.block_until_ready(train(key))
+        rates.append(steps / (time.perf_counter() - start))
+    return statistics.median(rates)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--timesteps", type=int, default=12288)
@@ -44,9 +69,14 @@ def main() -> None:
     args = parser.parse_args()
     supersuit = rate("supersuit", args.n_envs, args.timesteps, args.repeats)
     native = rate("jax", args.n_envs, args.timesteps, args.repeats)
-    print(f"SuperSuit + FormationEnv (reference)  {supersuit:10.0f} env-steps/s")
-    print(f"native JAX VecEnv                      {native:10.0f} env-steps/s")
+    compiled = compiled_rate("training_small", "formation_pd", args.n_envs, args.repeats)
+    drpsc = compiled_rate("drpsc_auv_usv", "drpsc", args.n_envs, args.repeats)
+    print(f"SuperSuit + FormationEnv (reference)  {supersuit:10.0f} agent-steps/s")
+    print(f"native JAX VecEnv                      {native:10.0f} agent-steps/s")
     print(f"native / SuperSuit                     {native / supersuit:10.2f}x")
+    print(f"compiled PPO, formation_pd base        {compiled:10.0f} agent-steps/s "
+          f"({compiled / supersuit:.1f}x SuperSuit)")
+    print(f"compiled PPO, drpsc base (drpsc_auv_usv) {drpsc:8.0f} agent-steps/s")
 
 
 if __name__ == "__main__":

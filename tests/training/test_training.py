@@ -242,3 +242,21 @@ def test_trained_timesteps_are_whole_rollouts():
     assert trained_timesteps(config) == rollout_timesteps(config)
     exact = TrainConfig(n_envs=2, total_timesteps=3 * rollout_timesteps(config))
     assert trained_timesteps(exact) == exact.total_timesteps
+
+
+def test_compiled_ppo_runs_end_to_end_and_updates_the_policy():
+    """The PureJaxRL-style trainer: env, base controller and PPO in one jitted program."""
+    import jax
+
+    from auv_marl.training.jax_ppo import JaxPPOConfig, init_network, make_train
+
+    config = JaxPPOConfig(n_envs=4, n_steps=8, n_updates=3, n_epochs=2, n_minibatches=2)
+    params, rewards = jax.jit(make_train(config))(jax.random.PRNGKey(0))
+    assert rewards.shape == (3,) and np.all(np.isfinite(np.asarray(rewards)))
+    start = init_network(config, auv_marl.make_env("training_small").spec_core.obs_dim,
+                         jax.random.split(jax.random.PRNGKey(0), 3)[0])
+    moved = [float(np.max(np.abs(np.asarray(a) - np.asarray(b))))
+             for a, b in zip(jax.tree_util.tree_leaves(params), jax.tree_util.tree_leaves(start))]
+    assert max(moved) > 1e-4, "PPO must change the network"
+    with pytest.raises(ValueError, match="n_minibatches = 3 must divide"):
+        JaxPPOConfig(n_envs=4, n_steps=8, n_minibatches=3)
