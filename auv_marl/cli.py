@@ -340,6 +340,9 @@ def _train(args: argparse.Namespace) -> int:
         raise UsageError("--address needs --engine rllib (or engine: rllib in the config)")
     if args.resume is not None and not Path(args.resume).is_file():
         raise UsageError(f"--resume {args.resume!r}: expected an SB3 checkpoint .zip file")
+    if config.adapter == "jax":
+        _note("compiling the batched JAX env and its base controller (the first PPO rollout "
+              "waits for it; about a minute on a 2-core CPU)")
     final = train(config, resume=args.resume, device=args.device,
                   progress=not args.no_progress)
     steps = trained_timesteps(config)
@@ -385,11 +388,29 @@ def _evaluate(args: argparse.Namespace) -> int:
         _check_policy_fits(env, policy, episode_seeds(1, args.seed)[0], f"policy {spec!r}")
     result = evaluate(args.scenario, specs, args.episodes, args.seed,
                       sweep=args.plot is not None, engine=args.engine,
-                      address=args.address)
+                      address=args.address, progress=_progress_line())
     if args.plot:
         pareto_plot(result, args.plot)
     print(json.dumps(_jsonable(result), sort_keys=True) if args.json else format_table(result))
     return 0
+
+
+def _note(message: str) -> None:
+    """One status line on stderr (stdout stays the result, e.g. for ``--json``)."""
+    print(f"auv-marl: {message}", file=sys.stderr, flush=True)
+
+
+def _progress_line():
+    """``progress(name, done, total)`` redrawing one stderr line, or None when not a TTY."""
+    if not sys.stderr.isatty():
+        return None
+
+    def progress(name: str, done: int, total: int) -> None:
+        end = "\n" if done == total else ""
+        print(f"\rauv-marl: {name}: episode {done}/{total}", end=end, file=sys.stderr,
+              flush=True)
+
+    return progress
 
 
 def _reproduce(args: argparse.Namespace) -> int:
@@ -404,6 +425,8 @@ def _reproduce(args: argparse.Namespace) -> int:
             Path(args.plots).mkdir(parents=True, exist_ok=True)
         except OSError as error:
             raise UsageError(f"--plots {args.plots!r}: {error}") from error
+    _note(f"reproduce {args.paper}: {starts.n} perturbed start(s) per figure"
+          f"{' (quick)' if args.quick else ''}; jitted loops compile on their first call")
     result = module.reproduce(quick=args.quick, plots_dir=args.plots, seed=args.seed,
                               starts=starts)
     if args.json:

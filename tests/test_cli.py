@@ -89,3 +89,25 @@ def test_bad_scenario_name_is_a_clean_error(tmp_path):
     result = _cli("rollout", "no_such_scenario", "--steps", "2", cwd=tmp_path)
     assert "Traceback" not in result.stderr
     assert result.returncode == 2
+
+
+def test_reproduce_says_what_it_runs_on_stderr_and_keeps_stdout_json(monkeypatch, capsys):
+    """A status line goes to stderr before the (possibly long, compiling) run; ``--json``
+    output on stdout stays one parseable object."""
+    import json
+    import types
+
+    import auv_marl.cli as cli
+
+    seen = {}
+
+    def reproduce(quick, plots_dir, seed, starts):
+        seen["starts"] = starts.n
+        return {"figure": 1.5}
+
+    fake = types.SimpleNamespace(reproduce=reproduce, format_report=str)
+    monkeypatch.setattr(cli.importlib, "import_module", lambda name: fake)
+    assert cli.main(["reproduce", "lmi", "--quick", "--json"]) == 0
+    out, err = capsys.readouterr()
+    assert json.loads(out) == {"figure": 1.5} and seen["starts"] == 2
+    assert "reproduce lmi: 2 perturbed start(s) per figure (quick)" in err

@@ -58,13 +58,19 @@ def episode_seeds(episodes: int, seed: int) -> list[int]:
     return [EVAL_SEED_OFFSET + seed + e for e in range(episodes)]
 
 
-def run_trigger_episodes(scenario: str, spec: str, seeds: list[int]) -> list[dict[str, float]]:
-    """Run one held-out episode per seed under one trigger; the METRICS of each episode."""
+def run_trigger_episodes(scenario: str, spec: str, seeds: list[int],
+                         progress: Any = None) -> list[dict[str, float]]:
+    """Run one held-out episode per seed under one trigger; the METRICS of each episode.
+
+    ``progress``, if given, is called as ``progress(spec, done, total)`` after each episode.
+    """
     policy = make_trigger_policy(spec)
     rows = []
-    for episode_seed in seeds:
+    for done, episode_seed in enumerate(seeds, start=1):
         metrics = run_episode(make_env(scenario), policy, episode_seed)
         rows.append({m: float(metrics[m]) for m in METRICS})
+        if progress is not None:
+            progress(spec, done, len(seeds))
     return rows
 
 
@@ -83,7 +89,7 @@ ENGINES = ("serial", "ray")
 
 def evaluate(scenario: str, specs: list[str], episodes: int = 10, seed: int = 0,
              sweep: bool = False, engine: str = "serial", address: str | None = None,
-             num_cpus: int | None = None) -> dict[str, Any]:
+             num_cpus: int | None = None, progress: Any = None) -> dict[str, Any]:
     """Evaluate every trigger spec (plus, with ``sweep``, the scripted parameter sweeps).
 
     Args:
@@ -95,6 +101,7 @@ def evaluate(scenario: str, specs: list[str], episodes: int = 10, seed: int = 0,
         engine: ``"serial"`` (this process) or ``"ray"`` (parallel Ray tasks).
         address: Ray only: cluster to join (default: a local instance).
         num_cpus: Ray only: CPUs of the local instance (default: all).
+        progress: Serial only: ``progress(spec, done, total)`` after each episode.
     """
     if engine not in ENGINES:
         raise ValueError(f"engine: expected one of {ENGINES}, got {engine!r}")
@@ -109,7 +116,8 @@ def evaluate(scenario: str, specs: list[str], episodes: int = 10, seed: int = 0,
 
         per_spec = run_episodes_ray(scenario, specs, seeds, address=address, num_cpus=num_cpus)
     else:
-        per_spec = {spec: run_trigger_episodes(scenario, spec, seeds) for spec in specs}
+        per_spec = {spec: run_trigger_episodes(scenario, spec, seeds, progress)
+                    for spec in specs}
     results = {spec: summarise(per_spec[spec]) for spec in specs}
     return {"scenario": scenario, "episodes": episodes, "seed": seed, "triggers": results,
             "dominating": dominated_by(results)}

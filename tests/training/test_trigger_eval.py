@@ -44,7 +44,11 @@ def test_trigger_specs_are_validated():
 
 
 def test_evaluate_reports_confidence_intervals_and_domination():
-    result = evaluate("training_small", ["always", "periodic:2"], episodes=2, seed=0)
+    calls = []
+    result = evaluate("training_small", ["always", "periodic:2"], episodes=2, seed=0,
+                      progress=lambda *call: calls.append(call))
+    assert calls == [("always", 1, 2), ("always", 2, 2), ("periodic:2", 1, 2),
+                     ("periodic:2", 2, 2)], "one progress call per finished episode"
     for name in ("always", "periodic:2"):
         r = result["triggers"][name]
         assert r["episodes"] == 2 and math.isfinite(r["formation_rmse"]["ci95"])
