@@ -41,6 +41,10 @@ from auv_marl.envs.build import CoreSpec, build_core_spec
 from auv_marl.scenario import Scenario, load_scenario
 
 FLOAT32_MAX = float(np.finfo(np.float32).max)
+KEY_IMPL = "rbg"
+"""PRNG implementation of :func:`prng_key` (XLA's RngBitGenerator). On CPU it gives the
+batched step 1.8× the throughput of JAX's default threefry, whose per-step channel draws
+are then about a third of the step (``bench/env_step.py`` prints both)."""
 
 
 class EnvState(NamedTuple):
@@ -115,6 +119,12 @@ def jax_namespace():
     register_dynamics()
     register_comm()
     return jax, jnp
+
+
+def prng_key(seed: int, impl: str = KEY_IMPL):
+    """A typed JAX PRNG key of ``impl`` (``"rbg"``, ``"threefry2x32"``, …) for ``seed``."""
+    jax, _ = jax_namespace()
+    return jax.random.key(seed, impl=impl)
 
 
 def random_and_namespace(key: Any):
@@ -276,6 +286,7 @@ __all__ = [
     "build",
     "episode_params",
     "jax_namespace",
+    "prng_key",
     "random_and_namespace",
     "reset",
     "sample_reset",

@@ -7,9 +7,9 @@ Prints (median of REPEATS timed windows each):
   2. numpy env steps/s of the EMPC scenarios (empc_obstacles, empc_obstacle_free) in the loop a
      scripted controller runs: ``local_views()``, the ``formation_pd`` policy, ``step``
      (env time only: the policy's own time is left out);
-  3. batched JAX agent-steps/s of BatchedFormationEnv at N_ENVS envs next to a dynamics-only
-     jitted RK4 loop of the same vehicles (same count, same dt), i.e. the cost of the physics
-     alone.
+  3. batched JAX agent-steps/s of BatchedFormationEnv at N_ENVS envs (default rbg keys, and
+     with threefry keys for reference) next to a dynamics-only jitted RK4 loop of the same
+     vehicles (same count, same dt), i.e. the cost of the physics alone.
 
 Usage: python bench/env_step.py [--seconds 1.0] [--repeats 5] [--n-envs 4096]
 """
@@ -72,14 +72,15 @@ def median_rate(make, seconds: float, repeats: int) -> float:
     return statistics.median(random_action_loop(env, seconds) for _ in range(repeats))
 
 
-def batched_rates(n_envs: int, seconds: float, repeats: int) -> tuple[float, float]:
+def batched_rates(n_envs: int, seconds: float, repeats: int,
+                  key_impl: str = "rbg") -> tuple[float, float]:
     import jax
     import jax.numpy as jnp
 
     from auv_marl.dynamics import integrate
     from auv_marl.envs.vector import BatchedFormationEnv
 
-    env = BatchedFormationEnv("training_small", n_envs=n_envs, seed=0)
+    env = BatchedFormationEnv("training_small", n_envs=n_envs, seed=0, key_impl=key_impl)
     env.reset()
     rng = np.random.default_rng(0)
     actions = jnp.asarray(
@@ -185,8 +186,10 @@ def main() -> None:
             f"FormationEnv {scenario:18s} numpy   {rate:10.0f} env-steps/s"
             f"   {rate / mpe:5.2f}x mpe2  (formation_pd: local_views + step)"
         )
+    threefry_rate, _ = batched_rates(args.n_envs, args.seconds, args.repeats, "threefry2x32")
     env_rate, physics_rate = batched_rates(args.n_envs, args.seconds, args.repeats)
-    print(f"BatchedFormationEnv training_small x{args.n_envs}  {env_rate:12.0f} agent-steps/s")
+    print(f"BatchedFormationEnv training_small x{args.n_envs}  {env_rate:12.0f} agent-steps/s"
+          f"  (rbg keys; threefry keys {threefry_rate:.0f}, {env_rate / threefry_rate:.2f}x)")
     print(f"dynamics-only jitted RK4, same vehicles    {physics_rate:12.0f} vehicle-steps/s")
     print(f"batched env / dynamics-only                {env_rate / physics_rate:12.1%}")
 

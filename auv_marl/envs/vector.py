@@ -29,12 +29,13 @@ class BatchedFormationEnv:
     Args:
         scenario: Bundled name, YAML path or Scenario.
         n_envs: Number of copies.
-        seed: Base seed; copy ``e`` uses ``jax.random.fold_in(PRNGKey(seed), e)``.
+        seed: Base seed; copy ``e`` uses ``jax.random.fold_in`` of its key with ``e``.
         **overrides: Scenario overrides (see ``load_scenario``).
 
         action_mode: ``"control"`` or ``"trigger"``.
         base_controller: Trigger mode: the ``baselines.pure.PureController`` that computes
             the control inside the jitted step (its state is reset with each episode).
+        key_impl: JAX PRNG implementation (``functional.KEY_IMPL`` by default).
 
     Shapes: observations ``(n_envs, N, obs_dim)`` float32; actions ``(n_envs, N, m + 1)``
     in [-1, 1] (last component: transmit if > 0) in control mode, ``(n_envs, N, 1)`` with
@@ -52,6 +53,7 @@ class BatchedFormationEnv:
         seed: int = 0,
         action_mode: str = "control",
         base_controller: Any = None,
+        key_impl: str = functional.KEY_IMPL,
         **overrides: Any,
     ) -> None:
         if n_envs < 1:
@@ -75,7 +77,8 @@ class BatchedFormationEnv:
         self.agents = list(self.scenario.agent_names)
         self.obs_dim = self.spec.obs_dim
         self.action_dim = self.spec.max_input_dim + 1 if action_mode == "control" else 1
-        self._key = jax.random.PRNGKey(seed)
+        self.key_impl = key_impl
+        self._key = functional.prng_key(seed, key_impl)
         self._reset_fn = jax.jit(jax.vmap(self._reset_one))
         self._step_fn = jax.jit(jax.vmap(self._step_one))
         self._reset_done_fn = jax.jit(jax.vmap(self._reset_where))
@@ -124,7 +127,7 @@ class BatchedFormationEnv:
         """Reset every copy; returns observations (n_envs, N, obs_dim) as a JAX array."""
         jax = self._jax
         if seed is not None:
-            self._key = jax.random.PRNGKey(seed)
+            self._key = functional.prng_key(seed, self.key_impl)
         self._key, sub = jax.random.split(self._key)
         keys = jax.vmap(lambda e: jax.random.fold_in(sub, e))(self._jnp.arange(self.n_envs))
         self._state, obs = self._reset_fn(keys)

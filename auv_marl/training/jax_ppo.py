@@ -46,6 +46,7 @@ class JaxPPOConfig:
     max_grad_norm: float = 0.5
     hidden: tuple = (64, 64)
     seed: int = 0
+    key_impl: str = functional.KEY_IMPL
 
     def __post_init__(self) -> None:
         for name in ("n_envs", "n_steps", "n_updates", "n_epochs", "n_minibatches"):
@@ -220,7 +221,7 @@ def run(config: JaxPPOConfig) -> dict[str, Any]:
     """Compile and run ``config`` twice (the second run is timed): the throughput figures."""
     jax, _ = functional.jax_namespace()
     train = jax.jit(make_train(config))
-    key = jax.random.PRNGKey(config.seed)
+    key = functional.prng_key(config.seed, config.key_impl)
     start = time.perf_counter()
     params, rewards = jax.block_until_ready(train(key))
     first = time.perf_counter() - start
