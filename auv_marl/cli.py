@@ -122,6 +122,7 @@ def _print_metrics(metrics: dict[str, Any]) -> None:
         "control_effort",
         "saturated_fraction",
         "wall_time_s",
+        "policy_wall_time_s",
     ):
         value = metrics[key]
         text = f"{value:.4g}" if isinstance(value, float) else str(value)

@@ -44,22 +44,28 @@ def run_episode(
         hooks: Called as ``hook(env, infos)`` after every step.
 
     Returns:
-        ``env.episode_metrics()`` plus ``wall_time_s``, ``policy``, ``policy_stats`` and
-        ``scenario``.
+        ``env.episode_metrics()`` plus ``wall_time_s`` (the loop), ``policy_wall_time_s`` (inside
+        ``policy.act``), ``policy``, ``policy_stats`` and ``scenario``.
 
     """
     env.reset(seed=seed)
     policy.reset(env, seed)
     limit = env.scenario.max_steps if steps is None else steps
     start = time.perf_counter()
+    acting = 0.0
     for _ in range(limit):
         if not env.agents:
             break
-        _, _, _, _, infos = env.step(policy.act(env.local_views()))
+        views = env.local_views()
+        before = time.perf_counter()
+        actions = policy.act(views)
+        acting += time.perf_counter() - before
+        _, _, _, _, infos = env.step(actions)
         for hook in hooks:
             hook(env, infos)
     metrics = env.episode_metrics()
     metrics["wall_time_s"] = time.perf_counter() - start
+    metrics["policy_wall_time_s"] = acting
     metrics["policy"] = policy.name
     metrics["policy_stats"] = policy.stats()
     metrics["scenario"] = env.scenario.name

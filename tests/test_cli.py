@@ -45,8 +45,9 @@ def test_rollout_json_is_one_object_with_the_metrics_and_is_reproducible(tmp_pat
     assert first["formation_rmse"] > 0
     assert first["scenario"] == "training_small" and first["policy"] == "zero"
     second = _rollout_json(tmp_path)
-    first.pop("wall_time_s")
-    second.pop("wall_time_s")
+    for timing in ("wall_time_s", "policy_wall_time_s"):
+        first.pop(timing)
+        second.pop(timing)
     assert first == second
 
 

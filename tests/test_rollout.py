@@ -17,6 +17,7 @@ def test_host_loop_hooks_see_every_step():
     metrics = run_episode(env, make_policy("formation_pd"), seed=2, steps=12,
                           hooks=[trajectory, frames])
     assert metrics["steps"] == 12
+    assert 0 < metrics["policy_wall_time_s"] < metrics["wall_time_s"]
     assert len(trajectory.data["positions"]) == 12 and len(frames.frames) == 12
     assert trajectory.data["time"][-1] == 12 * env.scenario.dt
     np.testing.assert_array_equal(trajectory.data["positions"][-1][0],
