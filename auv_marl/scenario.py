@@ -31,17 +31,9 @@ import numpy as np
 
 from auv_marl.baseline_params import BaselineParams, known_baseline_keys
 from auv_marl.config import ConfigError, from_mapping, load_yaml, parse_yaml
+from auv_marl.dynamics import MODELS
 
 SCENARIO_DIR = Path(__file__).parent / "configs" / "scenarios"
-
-_DEFAULT_PREFIX = {
-    "kinematic_auv": "auv",
-    "double_integrator_auv": "auv",
-    "auv5": "auv",
-    "auv5_full": "auv",
-    "usv3": "usv",
-}
-
 
 @dataclass(frozen=True)
 class IntegratorSpec:
@@ -93,8 +85,10 @@ class VehicleGroupSpec:
 
     @property
     def agent_prefix(self) -> str:
-        """Agent-name prefix for this group."""
-        return self.prefix or _DEFAULT_PREFIX.get(self.model, "agent")
+        """Agent-name prefix for this group (default: the vehicle model's ``prefix``)."""
+        if self.prefix:
+            return self.prefix
+        return MODELS[self.model].prefix if self.model in MODELS else "agent"
 
 
 @dataclass(frozen=True)

@@ -22,6 +22,7 @@ import numpy as np
 
 from auv_marl.baselines.policy import make_policy, register_policy
 from auv_marl.baselines.triggers import PeriodicTrigger, RelativeThresholdTrigger
+from auv_marl.dynamics import get_model
 
 
 def parse_trigger(spec: str) -> tuple[str, float]:
@@ -89,11 +90,12 @@ class TriggeredPolicy:
         position, which is conservative).
         """
         state = np.asarray(view.state)
-        if view.model == "kinematic_auv":
+        kind = get_model(view.model).kind
+        if kind == "kinematic":
             u, v, w, r = view.applied
             c, s = np.cos(view.heading), np.sin(view.heading)
             return np.array([u * c - v * s, u * s + v * c, w])
-        if view.model == "double_integrator_auv":
+        if kind == "pose_double_integrator":
             return state[5:8]
         return np.zeros(3)
 

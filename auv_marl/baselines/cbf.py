@@ -57,10 +57,11 @@ from typing import Any
 
 import numpy as np
 
-from auv_marl.baselines.policy import Policy, make_policy, register_policy
+from auv_marl.baselines.policy import Policy, make_policy, register_policy, require_kinds
 from auv_marl.baselines.qp import solve_projection_qp
 
-SUPPORTED_MODELS = ("kinematic_auv",)
+SUPPORTED_KINDS = ("kinematic",)
+"""Velocity inputs: the CBFs of positions then have relative degree one."""
 
 
 @register_policy("clf_cbf")
@@ -132,13 +133,8 @@ class ClfCbfFilter:
     def reset(self, env: Any, seed: int | None) -> None:
         """Check the team is supported, bind the obstacle field, reset the nominal."""
         spec = env.spec_core
-        for group in spec.groups:
-            if group.model.name not in SUPPORTED_MODELS:
-                raise ValueError(
-                    f"clf_cbf: vehicle model {group.model.name!r} is not supported (needs "
-                    f"velocity inputs: {', '.join(SUPPORTED_MODELS)}); its CBFs would have "
-                    "relative degree two"
-                )
+        require_kinds(spec, SUPPORTED_KINDS, "clf_cbf",
+                      "velocity inputs; with force inputs the CBFs would have relative degree two")
         scenario = env.scenario
         self._d_obs = self.obstacle_clearance
         if self._d_obs is None:

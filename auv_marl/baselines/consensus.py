@@ -59,10 +59,11 @@ import numpy as np
 
 from auv_marl.baseline_params import ConsensusParams
 from auv_marl.baselines.input_sets import paper_input_set, radial_projection
-from auv_marl.baselines.policy import action_size, register_policy
+from auv_marl.baselines.policy import action_size, register_policy, require_kinds
 from auv_marl.dynamics import computed_torque_auv5
 
-SUPPORTED_MODELS = ("double_integrator_auv", "auv5_full")
+SUPPORTED_KINDS = ("pose_double_integrator", "fully_actuated_auv")
+"""Pose-acceleration inputs directly, or through the computed torque of the 5-DOF AUV."""
 
 
 @register_policy("lmi_consensus")
@@ -106,13 +107,9 @@ class LMIConsensus:
                     f"{', '.join(channels)}"
                 )
             channels[name].graph.require_spanning_tree(f"lmi_consensus, channel {name!r}")
+        require_kinds(spec, SUPPORTED_KINDS, "lmi_consensus")
         self._groups = {}
         for group in spec.groups:
-            if group.model.name not in SUPPORTED_MODELS:
-                raise ValueError(
-                    f"lmi_consensus drives {', '.join(SUPPORTED_MODELS)} vehicles; "
-                    f"{', '.join(group.agent_names)} are {group.model.name!r}"
-                )
             for name in group.agent_names:
                 self._groups[name] = group
         if spec.formation_rotates:
@@ -158,9 +155,9 @@ class LMIConsensus:
     def _pose_and_rates(self, view: Any) -> np.ndarray:
         """Own ξ = [pose5, pose-rate5] from the own state."""
         state = view.state
-        if view.model == "double_integrator_auv":
-            return np.asarray(state, float)
         group = self._groups[view.agent]
+        if group.model.kind == "pose_double_integrator":  # the state is ξ itself
+            return np.asarray(state, float)
         model = group.model
         rates = model.derivative(
             state[None],
@@ -217,7 +214,7 @@ class LMIConsensus:
             commands[agent] = self._command[agent]
         inputs = dict(commands)
         for group in {id(self._groups[a]): self._groups[a] for a in views}.values():
-            if group.model.name != "auv5_full":
+            if group.model.kind != "fully_actuated_auv":
                 continue
             names = [a for a in views if self._groups[a] is group]
             torques = computed_torque_auv5(

@@ -94,7 +94,7 @@ from auv_marl.baselines.obstacle_constraints import (
     one_step_deviation,
     slots_for,
 )
-from auv_marl.baselines.policy import action_size, register_policy
+from auv_marl.baselines.policy import action_size, register_policy, require_kinds
 from auv_marl.baselines.triggers import DeviationTrigger, PeriodicTrigger
 from auv_marl.dynamics.integrators import integrate_model
 
@@ -108,13 +108,8 @@ def _norm(x: np.ndarray) -> float:
 
 
 def check_kinematic_scenario(env: Any, who: str) -> None:
-    """Raise ValueError unless every follower is a ``kinematic_auv`` and the leader reaches all."""
-    for group in env.spec_core.groups:
-        if group.model.name != "kinematic_auv":
-            raise ValueError(
-                f"{who}: needs kinematic_auv followers ([EMPC] eq. 1); group "
-                f"{group.agent_names[0]!r} is {group.model.name!r}"
-            )
+    """Raise ValueError unless every follower is kinematic and the leader reaches all."""
+    require_kinds(env.spec_core, ("kinematic",), who, "[EMPC] eq. 1")
     env.spec_core.channels[0].graph.require_spanning_tree(
         f"{who}: channel {env.spec_core.channels[0].name!r} (leader information)")
 

@@ -25,8 +25,9 @@ from typing import Any
 import numpy as np
 
 from auv_marl.baselines.policy import action_size, control_action, register_policy
+from auv_marl.envs import core
 
-UNDERACTUATED_ROWS = (0, 3, 4)  # ν rows (u, q, r) driven by τ = [τ_u, τ_q, τ_r] of "auv5"
+UNDERACTUATED_ROWS = (0, 3, 4)  # ν rows (u, q, r) driven by τ = [τ_u, τ_q, τ_r] (auv5)
 
 
 def _wrap(angle: float) -> float:
@@ -81,10 +82,10 @@ class FormationPD:
 
     # ------------------------------------------------------------------ laws
     def _control(self, view: Any, group: Any) -> np.ndarray:
-        model = group.model.name
-        if model == "kinematic_auv":
+        kind = group.model.kind
+        if kind == "kinematic":
             return self._kinematic(view)
-        if model == "auv5":
+        if kind == "underactuated_auv":
             return self._underactuated(view, group)
         return self._fully_actuated(view, group)
 
@@ -114,20 +115,20 @@ class FormationPD:
         return free, np.stack(columns, axis=-1)
 
     def _fully_actuated(self, view: Any, group: Any) -> np.ndarray:
-        model = group.model.name
-        k_p = (0.2 if model == "double_integrator_auv" else 0.5) if self.k_p is None else self.k_p
-        k_d = (0.8 if model == "double_integrator_auv" else 1.2) if self.k_d is None else self.k_d
+        pose_input = group.model.kind == "pose_double_integrator"  # inputs: pose accelerations
+        k_p = (0.2 if pose_input else 0.5) if self.k_p is None else self.k_p
+        k_d = (0.8 if pose_input else 1.2) if self.k_d is None else self.k_d
         state = view.state
         payload_rates = self._world_rates(view, group)
         error = view.desired_position - view.position
         accel = k_p * error + k_d * (view.desired_velocity - payload_rates[:3])
         yaw_acc = k_p * 2 * _wrap(view.leader_heading - view.heading) - k_d * 2 * payload_rates[4]
-        if model == "double_integrator_auv":
+        if pose_input:
             pitch_acc = -k_p * state[3] - k_d * state[8]
             return np.array([accel[0], accel[1], accel[2], pitch_acc, yaw_acc])
         c, s = np.cos(view.heading), np.sin(view.heading)
         body = np.array([c * accel[0] + s * accel[1], -s * accel[0] + c * accel[1], accel[2]])
-        if model == "usv3":
+        if not group.model.has_depth:  # surface vessel: ν = [u, v, r]
             nu_dot_d = np.array([body[0], body[1], yaw_acc])
         else:
             theta, q = state[3], state[8]
@@ -150,9 +151,7 @@ class FormationPD:
             group.params_nominal,
             np,
         )[0, : model.eta_dim]
-        if model.name == "usv3":
-            return np.array([rates[0], rates[1], 0.0, 0.0, rates[2]])
-        return rates[:5]
+        return np.array([0.0 if j is None else rates[j] for j in model.pose_index])
 
     def _underactuated(self, view: Any, group: Any) -> np.ndarray:
         state = view.state
@@ -189,7 +188,7 @@ def kinematic_formation_controls(spec: Any, state: Any, xp: Any, k_p: float = 0.
     JAX env can run it inside its jitted step (trigger mode).
 
     Args:
-        spec: The CoreSpec; every group must be ``kinematic_auv``.
+        spec: The CoreSpec; every group must be of kind ``kinematic``.
         state: The core state.
         xp: Array namespace.
         k_p: Position gain [1/s].
@@ -201,10 +200,8 @@ def kinematic_formation_controls(spec: Any, state: Any, xp: Any, k_p: float = 0.
     Raises:
         ValueError: If a group is not a kinematic AUV.
     """
-    from auv_marl.envs import core
-
     for group in spec.groups:
-        if group.model.name != "kinematic_auv":
+        if group.model.kind != "kinematic":
             raise ValueError(
                 "kinematic_formation_controls drives kinematic_auv groups only; "
                 f"{', '.join(group.agent_names)} are {group.model.name!r}"

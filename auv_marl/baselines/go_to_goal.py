@@ -17,7 +17,12 @@ from typing import Any
 
 import numpy as np
 
-from auv_marl.baselines.policy import action_size, control_action, register_policy
+from auv_marl.baselines.policy import (
+    action_size,
+    control_action,
+    register_policy,
+    require_kinds,
+)
 
 
 @register_policy("go_to_goal")
@@ -44,11 +49,9 @@ class GoToGoal:
         """Check every agent is a kinematic AUV with a goal."""
         self._size = action_size(env)
         self._limits = {}
+        require_kinds(env.spec_core, ("kinematic",), "go_to_goal")
         for group in env.spec_core.groups:
             for agent in group.agent_names:
-                if group.model.name != "kinematic_auv":
-                    raise ValueError(f"go_to_goal: {agent!r} is a {group.model.name!r}; "
-                                     "needs 'kinematic_auv'")
                 if agent not in self.goals:
                     raise ValueError(f"go_to_goal: no goal for agent {agent!r}")
                 self._limits[agent] = group.input_limit

@@ -43,7 +43,12 @@ from typing import Any
 
 import numpy as np
 
-from auv_marl.baselines.policy import action_size, control_action, register_policy
+from auv_marl.baselines.policy import (
+    action_size,
+    control_action,
+    register_policy,
+    require_kinds,
+)
 
 
 def _rotation(theta: float, psi: float) -> np.ndarray:
@@ -81,15 +86,11 @@ class LyapunovBackstepping:
         self.k_e, self.k_z, self.filter_s = k_e, k_z, filter_s
 
     def reset(self, env: Any, seed: int | None) -> None:
-        """Check every agent is an ``auv5``; clear the derivative filters."""
+        """Check every agent is an underactuated 5-DOF AUV; clear the derivative filters."""
         self._size = action_size(env)
+        require_kinds(env.spec_core, ("underactuated_auv",), "lyapunov_backstepping")
         self._groups = {}
         for group in env.spec_core.groups:
-            if group.model.name != "auv5":
-                raise ValueError(
-                    f"lyapunov_backstepping: model {group.model.name!r} is not supported "
-                    "(needs the underactuated 5-DOF 'auv5')"
-                )
             for agent in group.agent_names:
                 self._groups[agent] = group
         self._memory: dict[str, dict[str, np.ndarray]] = {}

@@ -35,7 +35,12 @@ from typing import Any
 import numpy as np
 
 from auv_marl.baselines.messaging import PolicyChannel
-from auv_marl.baselines.policy import action_size, control_action, register_policy
+from auv_marl.baselines.policy import (
+    action_size,
+    control_action,
+    register_policy,
+    require_kinds,
+)
 
 
 def _wrap(angle: float) -> float:
@@ -74,10 +79,7 @@ class CoopPathFollowing:
     def reset(self, env: Any, seed: int | None) -> None:
         """Build the paths and the γ channel; check the scenario provides what is needed."""
         scenario, spec = env.scenario, env.spec_core
-        for group in spec.groups:
-            if group.model.name != "kinematic_auv":
-                raise ValueError(f"coop_path_following: model {group.model.name!r} not "
-                                 "supported (needs 'kinematic_auv')")
+        require_kinds(spec, ("kinematic",), "coop_path_following")
         reference = scenario.leader.reference
         params = scenario.baseline.coop_path_following
         missing = [k for k in ("path_speed", "path_direction") if getattr(params, k) is None]

@@ -18,6 +18,8 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
+from auv_marl.dynamics import models_of_kind
+
 
 @runtime_checkable
 class Policy(Protocol):
@@ -63,6 +65,22 @@ def make_policy(name: str, env: Any = None, **params: Any) -> Policy:
     if env is not None:
         policy.reset(env, None)
     return policy
+
+
+def require_kinds(spec: Any, kinds: tuple[str, ...], who: str, why: str = "") -> None:
+    """Raise ``ValueError`` unless every group of the CoreSpec ``spec`` has a model of ``kinds``.
+
+    For a controller written for one vehicle structure (``VehicleModel.kind``); the message
+    names the offending group, its model and the registered models that would do.
+    """
+    for group in spec.groups:
+        if group.model.kind not in kinds:
+            fits = ", ".join(repr(name) for name in models_of_kind(*kinds))
+            raise ValueError(
+                f"{who}: model {group.model.name!r} of {', '.join(group.agent_names)} is not "
+                f"supported (kind {group.model.kind!r}); needs kind {' or '.join(kinds)}: "
+                f"{fits}{' (' + why + ')' if why else ''}"
+            )
 
 
 def action_size(env: Any) -> int:

@@ -4,6 +4,13 @@ Node 0 is the leader (real or virtual), nodes ``1..N`` the followers; links ``i 
 node ``i`` receives node ``j``. See :mod:`auv_marl.comm.network` for the step semantics.
 """
 
+from auv_marl.comm.config import (
+    DELAYS,
+    LOSSES,
+    make_channel,
+    make_channels,
+    make_graph,
+)
 from auv_marl.comm.delay import (
     MAX_DELAY_STEPS,
     AcousticDelay,
@@ -38,6 +45,8 @@ from auv_marl.comm.network import (
 )
 
 __all__ = [
+    "DELAYS",
+    "LOSSES",
     "MAX_DELAY_STEPS",
     "NEVER_AGE",
     "AcousticDelay",
@@ -59,6 +68,9 @@ __all__ = [
     "ideal_channel_step",
     "init_channel_state",
     "init_network_state",
+    "make_channel",
+    "make_channels",
+    "make_graph",
     "message_age",
     "register_jax_pytrees",
     "network_step",

@@ -346,7 +346,12 @@ _PRESETS = MappingProxyType({"wl2": WL2, "drpsc": DRPSC})
 
 
 def _model(
-    name: str, input_names: tuple[str, ...], derivative: Any, input_limit: Any
+    name: str,
+    kind: str,
+    input_names: tuple[str, ...],
+    input_units: tuple[str, ...],
+    derivative: Any,
+    input_limit: Any,
 ) -> VehicleModel:
     """Build one of the two models sharing the 5-DOF kinetics."""
     return VehicleModel(
@@ -366,15 +371,29 @@ def _model(
         disturbance_dim=5,
         presets=_PRESETS,
         default_preset="wl2",
+        input_units=input_units,
+        pose_index=(0, 1, 2, 3, 4),
+        prefix="auv",
+        kind=kind,
     )
 
 
 AUV5 = _model(
-    "auv5", ("tau_u", "tau_q", "tau_r"), derivative_underactuated, input_limit_underactuated
+    "auv5",
+    "underactuated_auv",
+    ("tau_u", "tau_q", "tau_r"),
+    ("N", "N·m", "N·m"),
+    derivative_underactuated,
+    input_limit_underactuated,
 )
 """Underactuated 5-DOF AUV, input [τ_u, τ_q, τ_r] ([PT-ADRC]–[DRPSC])."""
 
 AUV5_FULL = _model(
-    "auv5_full", ("tau_u", "tau_v", "tau_w", "tau_q", "tau_r"), derivative_full, input_limit_full
+    "auv5_full",
+    "fully_actuated_auv",
+    ("tau_u", "tau_v", "tau_w", "tau_q", "tau_r"),
+    ("N", "N", "N", "N·m", "N·m"),
+    derivative_full,
+    input_limit_full,
 )
 """Fully actuated 5-DOF AUV, input τ₅ (used with :func:`computed_torque_auv5`)."""

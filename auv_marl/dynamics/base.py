@@ -176,13 +176,31 @@ def stack_limits(*values: ParamValue) -> np.ndarray:
     return np.stack(arrays, axis=-1)
 
 
+KINDS = (
+    "kinematic",
+    "pose_double_integrator",
+    "underactuated_auv",
+    "fully_actuated_auv",
+    "surface_vessel",
+)
+"""Dynamic structures of :class:`VehicleModel` (its ``kind``).
+
+``kinematic``: pose kinematics with body-velocity inputs ([EMPC] eq. (1));
+``pose_double_integrator``: every pose component a double integrator with pose-acceleration
+inputs ([LMI]); ``underactuated_auv``: 5-DOF AUV kinetics with inputs τ_u, τ_q, τ_r
+([PT-ADRC] eq. (1); [DRPSC] eq. (14)–(15)); ``fully_actuated_auv``: the same kinetics with a
+force or moment on every DOF; ``surface_vessel``: 3-DOF surface-vessel kinetics in surge,
+sway and yaw ([DRPSC] eq. (6)).
+"""
+
+
 @dataclass(frozen=True, eq=False)
 class VehicleModel:
     """One vehicle model: sizes, input names and the pure functions the env core calls.
 
     All array arguments carry a leading vehicle axis ``n``; ``xp`` is numpy or ``jax.numpy``.
     Models compare and hash by identity (they are registry singletons), so a model can be a
-    static argument of ``jax.jit``.
+    static argument of ``jax.jit``; they pickle and copy by name (``dynamics.registry``).
 
     Attributes:
         name: Registry key, e.g. ``"auv5"``.
@@ -192,6 +210,13 @@ class VehicleModel:
             the commanded velocities, which are inputs, not state).
         input_dim: Number of actuated channels (= env action components).
         input_names: Name of each input channel, e.g. ``("tau_u", "tau_q", "tau_r")``.
+        input_units: SI unit of each input channel, e.g. ``("N", "N·m", "N·m")``.
+        pose_index: The state index of each of ``[x, y, z, θ, ψ]`` (the common 5-DOF pose of
+            messages and controllers), ``None`` where the model lacks the component (it is
+            then identically zero: z of a surface vessel, θ of a kinematic AUV).
+        prefix: Agent-name prefix of this model's vehicles (``auv`` → ``auv_1``, …).
+        kind: Dynamic structure, one of :data:`KINDS`; controllers written for one structure
+            check it instead of the model name (several models may share a kind).
         params_type: The params dataclass of this model.
         derivative: ``(state, tau, disturbance, current, params, xp) -> state_dot``; shapes
             ``(n, state_dim)``, ``(n, input_dim)`` (already saturated by the caller),
@@ -231,22 +256,48 @@ class VehicleModel:
     disturbance_dim: int
     presets: Mapping[str, Any]
     default_preset: str
+    input_units: tuple[str, ...]
+    pose_index: tuple[int | None, int | None, int | None, int | None, int | None]
+    prefix: str
+    kind: str
     rk4_step: Callable[..., Any] | None = None
 
     def __post_init__(self) -> None:
-        if len(self.input_names) != self.input_dim:
+        for what, names in (("input_names", self.input_names), ("input_units", self.input_units)):
+            if len(names) != self.input_dim:
+                raise ValueError(
+                    f"model {self.name!r}: {len(names)} {what} for input_dim {self.input_dim}"
+                )
+        if len(self.pose_index) != 5 or any(
+            j is not None and not 0 <= j < self.eta_dim for j in self.pose_index
+        ):
             raise ValueError(
-                f"model {self.name!r}: {len(self.input_names)} input_names for "
-                f"input_dim {self.input_dim}"
+                f"model {self.name!r}: pose_index must give 5 pose indices below eta_dim "
+                f"{self.eta_dim} (or None), got {self.pose_index}"
+            )
+        if None in (self.pose_index[0], self.pose_index[1], self.pose_index[4]):
+            raise ValueError(f"model {self.name!r}: pose_index needs x, y and ψ")
+        if self.kind not in KINDS:
+            raise ValueError(
+                f"model {self.name!r}: unknown kind {self.kind!r} (valid: {', '.join(KINDS)})"
             )
         if self.default_preset not in self.presets:
             raise ValueError(f"model {self.name!r}: unknown default_preset {self.default_preset!r}")
 
-    def __reduce__(self):
-        """Pickle a registry model by name (its presets mapping is read-only, not picklable)."""
-        from auv_marl.dynamics.registry import get_model
+    @property
+    def has_depth(self) -> bool:
+        """Whether the vehicle moves in z (False: a surface vessel, z ≡ 0)."""
+        return self.pose_index[2] is not None
 
-        return (get_model, (self.name,))
+    @property
+    def has_pitch(self) -> bool:
+        """Whether the pose has a pitch angle θ."""
+        return self.pose_index[3] is not None
+
+    @property
+    def position_index(self) -> tuple[int, ...]:
+        """State indices of the position components the model has (x, y, and z if any)."""
+        return tuple(j for j in self.pose_index[:3] if j is not None)
 
     def default_params(self, preset: str | None = None) -> Any:
         """Return the named parameter preset (``None``: ``default_preset``).

@@ -175,4 +175,8 @@ DOUBLE_INTEGRATOR_AUV = VehicleModel(
     disturbance_dim=DOF,
     presets=MappingProxyType({"lmi": DoubleIntegratorParams()}),
     default_preset="lmi",
+    input_units=("m/s²", "m/s²", "m/s²", "rad/s²", "rad/s²"),
+    pose_index=(0, 1, 2, 3, 4),
+    prefix="auv",
+    kind="pose_double_integrator",
 )

@@ -179,5 +179,9 @@ KINEMATIC_AUV = VehicleModel(
     disturbance_dim=4,
     presets=MappingProxyType({"empc": KinematicAUVParams()}),
     default_preset="empc",
+    input_units=("m/s", "m/s", "m/s", "rad/s"),
+    pose_index=(0, 1, 2, None, 3),
+    prefix="auv",
+    kind="kinematic",
     rk4_step=rk4_step,
 )

@@ -304,4 +304,8 @@ USV3 = VehicleModel(
     disturbance_dim=3,
     presets=MappingProxyType({"cybership2": CYBERSHIP2}),
     default_preset="cybership2",
+    input_units=("N", "N", "N·m"),
+    pose_index=(0, 1, None, None, 2),
+    prefix="usv",
+    kind="surface_vessel",
 )

@@ -8,26 +8,16 @@ immutable and contains only numpy arrays and frozen objects, so the JAX core can
 from __future__ import annotations
 
 import dataclasses
-import math
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from auv_marl.comm import (
-    AcousticDelay,
-    BernoulliLoss,
-    ChannelSpec,
-    FixedDelay,
-    GilbertElliottLoss,
-    Graph,
-    NoDelay,
-    NoLoss,
-    RandomDelay,
-    TimeVaryingDelay,
-)
+from auv_marl.comm import ChannelSpec, make_channels
 from auv_marl.config import ConfigError
 from auv_marl.dynamics import get_model
+from auv_marl.envs import layout
+from auv_marl.envs.layout import LayoutDims, vehicle_types
 from auv_marl.scenario import LeaderSpec, RewardWeights, Scenario, SensingSpec
 from auv_marl.world import (
     LengthAzimuthFormation,
@@ -38,18 +28,6 @@ from auv_marl.world import (
     make_obstacles,
     make_reference,
 )
-
-MODEL_ORDER = ("kinematic_auv", "double_integrator_auv", "auv5", "auv5_full", "usv3")
-"""Vehicle models in the order of the observation's one-hot type block."""
-
-# Which state index holds each of [x, y, z, θ, ψ] (None: identically zero for this model).
-POSE5_INDEX = {
-    "kinematic_auv": (0, 1, 2, None, 3),
-    "double_integrator_auv": (0, 1, 2, 3, 4),
-    "auv5": (0, 1, 2, 3, 4),
-    "auv5_full": (0, 1, 2, 3, 4),
-    "usv3": (0, 1, None, None, 2),
-}
 
 MESSAGE_DIM = 10
 
@@ -104,7 +82,7 @@ class CoreSpec:
     neighbor_follower_index: np.ndarray  # (N, K) follower index of the neighbour (N = pad)
     neighbor_mask: np.ndarray  # (N, K) bool
     neighbor_weight: np.ndarray  # (N, K) a_ij
-    model_onehot: np.ndarray  # (N, len(MODEL_ORDER))
+    model_onehot: np.ndarray  # (N, T): one column per entry of ``vehicle_types``
     vertical_weight: np.ndarray  # (N, 3): [1, 1, 0] for surface vessels (z is not theirs to track)
     self_mask: np.ndarray  # (N, N) bool
     self_mask_with_leader: np.ndarray  # (N, N + 1) bool
@@ -124,126 +102,21 @@ class CoreSpec:
         return self.neighbor_mask.shape[1]
 
     @property
+    def vehicle_types(self) -> tuple[str, ...]:
+        """Model names of the one-hot columns (``envs.layout.vehicle_types`` of the team)."""
+        return vehicle_types(g.model.name for g in self.groups)
+
+    @property
+    def layout_dims(self) -> LayoutDims:
+        """The sizes of this scenario's observation layout (see ``envs.layout``)."""
+        return LayoutDims(
+            self.model_onehot.shape[1], self.n_neighbor_slots, self.sensing.k_obstacles
+        )
+
+    @property
     def obs_dim(self) -> int:
-        """Length of one agent's observation vector."""
-        from auv_marl.envs.core import NEIGHBOR_FEATURES, OBSTACLE_FEATURES
-
-        return (
-            len(MODEL_ORDER)
-            + 3
-            + 2
-            + 5
-            + 3
-            + 1
-            + self.n_neighbor_slots * NEIGHBOR_FEATURES
-            + self.sensing.k_obstacles * OBSTACLE_FEATURES
-            + 1
-        )
-
-
-def _construct(registry: dict[str, type], spec: dict, what: str) -> Any:
-    """Instantiate ``registry[spec['type']]`` with the remaining keys, naming bad keys."""
-    if not isinstance(spec, dict) or "type" not in spec:
-        raise ConfigError(f"{what}: expected a mapping with a 'type' key, got {spec!r}")
-    kind = spec["type"]
-    if kind not in registry:
-        raise ConfigError(f"{what}.type: unknown {kind!r} (valid: {', '.join(sorted(registry))})")
-    cls = registry[kind]
-    kwargs = {k: v for k, v in spec.items() if k != "type"}
-    valid = {f.name for f in dataclasses.fields(cls)}
-    for key in kwargs:
-        if key not in valid:
-            raise ConfigError(
-                f"{what}.{key}: unknown key for {kind!r} (valid: {', '.join(sorted(valid))})"
-            )
-    try:
-        return cls(**kwargs)
-    except (TypeError, ValueError) as error:
-        raise ConfigError(f"{what}: {error}") from error
-
-
-DELAYS = {
-    "none": NoDelay,
-    "fixed": FixedDelay,
-    "time_varying": TimeVaryingDelay,
-    "random": RandomDelay,
-    "acoustic": AcousticDelay,
-}
-LOSSES = {"none": NoLoss, "bernoulli": BernoulliLoss, "gilbert_elliott": GilbertElliottLoss}
-
-
-def make_graph(spec: dict, n_followers: int, what: str = "graph") -> Graph:
-    """Build a Graph from a config mapping.
-
-    Forms: ``{type: complete|chain|ring|star, weight: 1.0, pinned: [1, ...] | all,
-    bidirectional: false}`` (``pinned`` lists exactly the follower numbers 1..N that hear the
-    leader, default ``[1]``; ``star`` pins every follower and takes no ``pinned``;
-    ``chain``/``ring`` link i → i+1, both ways when ``bidirectional``), or
-    ``{adjacency: [[...]], pinning: [...]}``, or ``{laplacian: [[...]], leader_pinning: [...]}``.
-
-    Raises:
-        ConfigError: Naming ``what`` (the key path) and the offending key or value.
-    """
-    try:
-        graph = _graph_from(dict(spec), n_followers, what)
-    except ConfigError:
-        raise
-    except (ValueError, TypeError) as error:
-        raise ConfigError(f"{what}: {error}") from error
-    if graph.n_followers != n_followers:
-        raise ConfigError(
-            f"{what}: graph has {graph.n_followers} followers, the team has {n_followers}"
-        )
-    return graph
-
-
-def _graph_from(spec: dict, n_followers: int, what: str) -> Graph:
-    if "laplacian" in spec:
-        _only(spec, {"laplacian", "leader_pinning"}, what)
-        return Graph.from_laplacian(
-            np.asarray(spec["laplacian"], float),
-            np.asarray(spec.get("leader_pinning", np.zeros(n_followers)), float),
-        )
-    if "adjacency" in spec:
-        _only(spec, {"adjacency", "pinning"}, what)
-        if "pinning" not in spec:
-            raise ConfigError(f"{what}.pinning: required with 'adjacency' (leader gains b_i)")
-        return Graph(np.asarray(spec["adjacency"], float), np.asarray(spec["pinning"], float))
-    kind = spec.pop("type", "complete")
-    _only(spec, {"weight", "pinned", "bidirectional"}, what)
-    weight = float(spec.get("weight", 1.0))
-    pinned = spec.get("pinned", [1])
-    if pinned == "all":
-        pinned_nodes: tuple = tuple(range(1, n_followers + 1))
-    elif isinstance(pinned, (list, tuple)) and all(
-        isinstance(node, int) and not isinstance(node, bool) for node in pinned
-    ):
-        pinned_nodes = tuple(pinned)
-    else:
-        raise ConfigError(f"{what}.pinned: expected a list of follower numbers or 'all', "
-                          f"got {pinned!r}")
-    for node in pinned_nodes:
-        if not 1 <= node <= n_followers:
-            raise ConfigError(f"{what}.pinned: follower {node} out of range 1..{n_followers}")
-    if kind == "complete":
-        return Graph.complete(n_followers, weight, pinned=pinned_nodes)
-    if kind == "star":
-        if "pinned" in spec:
-            raise ConfigError(f"{what}.pinned: a 'star' graph pins every follower")
-        return Graph.star_from_leader(n_followers, weight)
-    if kind in ("chain", "ring"):
-        make = Graph.chain if kind == "chain" else Graph.ring
-        base = make(n_followers, weight, bidirectional=bool(spec.get("bidirectional", False)))
-        pin = np.zeros(n_followers)
-        pin[[node - 1 for node in pinned_nodes]] = weight
-        return Graph(base.adjacency, pin)
-    raise ConfigError(f"{what}.type: unknown {kind!r} (valid: chain, complete, ring, star)")
-
-
-def _only(spec: dict, allowed: set[str], what: str) -> None:
-    for key in spec:
-        if key not in allowed:
-            raise ConfigError(f"{what}.{key}: unknown key (valid: {', '.join(sorted(allowed))})")
+        """Length of one agent's observation vector (``envs.layout.obs_dim``)."""
+        return layout.obs_dim(self.layout_dims)
 
 
 def _params_for(model: Any, preset: str | None, overrides: dict, where: str) -> Any:
@@ -334,8 +207,8 @@ def build_core_spec(scenario: Scenario) -> CoreSpec:
                 start=start,
                 agent_names=names[start : start + gspec.count],
                 input_limit=np.asarray(model.input_limit(params), float),
-                pose5_index=POSE5_INDEX[model.name],
-                position_index=tuple(i for i in POSE5_INDEX[model.name][:3] if i is not None),
+                pose5_index=model.pose_index,
+                position_index=model.position_index,
                 disturbance=disturbance,
                 uncertainty=gspec.uncertainty,
                 initial_states=init,
@@ -394,27 +267,7 @@ def build_core_spec(scenario: Scenario) -> CoreSpec:
             getattr(current_model, "velocity", getattr(current_model, "mean", np.zeros(3))), float
         )
 
-    channels = []
-    for ci, cconf in enumerate(scenario.comm.channels):
-        where = f"comm.channels[{ci}]"
-        graph = make_graph(cconf.graph, n, f"{where}.graph")
-        delay = _construct(DELAYS, cconf.delay, f"{where}.delay")
-        loss = _construct(LOSSES, cconf.loss, f"{where}.loss")
-        try:
-            channel = ChannelSpec(
-                name=cconf.name,
-                graph=graph,
-                payload_dim=MESSAGE_DIM,
-                delay=delay,
-                loss=loss,
-                range_limit=math.inf if cconf.range_limit is None else cconf.range_limit,
-                max_age_steps=cconf.max_age_steps,
-                cost_per_transmission=cconf.cost_per_transmission,
-            )
-            channel.buffer_slots(scenario.dt)
-        except ValueError as error:
-            raise ConfigError(f"{where}: {error}") from error
-        channels.append(channel)
+    channels = make_channels(scenario.comm, n, scenario.dt, MESSAGE_DIM)
 
     graph0 = channels[0].graph
     in_nbrs = [tuple(j for j in graph0.in_neighbors(i + 1) if j != 0) for i in range(n)]
@@ -428,12 +281,13 @@ def build_core_spec(scenario: Scenario) -> CoreSpec:
         for slot, j in enumerate(nbrs):
             send[i, slot], fidx[i, slot], mask[i, slot] = j, j - 1, True
             weight[i, slot] = graph0.adjacency[i, j - 1]
-    onehot = np.zeros((n, len(MODEL_ORDER)))
+    types = vehicle_types(g.model.name for g in groups)
+    onehot = np.zeros((n, len(types)))
     for g in groups:
-        onehot[g.start : g.start + g.count, MODEL_ORDER.index(g.model.name)] = 1.0
+        onehot[g.start : g.start + g.count, types.index(g.model.name)] = 1.0
     vertical = np.ones((n, 3))
     for g in groups:
-        if POSE5_INDEX[g.model.name][2] is None:
+        if not g.model.has_depth:
             vertical[g.start : g.start + g.count, 2] = 0.0
     self_mask = np.eye(n, dtype=bool)
     with_leader = np.concatenate([self_mask, np.zeros((n, 1), dtype=bool)], axis=1)
@@ -457,7 +311,7 @@ def build_core_spec(scenario: Scenario) -> CoreSpec:
         obstacles=obstacles,
         current_model=current_model,
         initial_current=current0,
-        channels=tuple(channels),
+        channels=channels,
         cost_per_transmission=float(sum(c.cost_per_transmission for c in channels)),
         pinned=graph0.pinning > 0,
         neighbor_index_recv=recv,

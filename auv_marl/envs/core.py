@@ -28,15 +28,14 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from auv_marl.comm import ChannelNoise, channel_step, ideal_channel_step
+from auv_marl.comm import ChannelNoise, channel_step, ideal_channel_step, init_channel_state
 from auv_marl.dynamics import integrate_model
 from auv_marl.dynamics.base import stack_last
-from auv_marl.envs.build import MODEL_ORDER, CoreSpec
+from auv_marl.envs.build import CoreSpec
+from auv_marl.envs.layout import BLOCKS, LAYOUT, observation_scale
 from auv_marl.world.obstacles import select_nearest
 
 MESSAGE_DIM = 10  # [x, y, z, θ, ψ, ẋ, ẏ, ż, θ̇, ψ̇]
-NEIGHBOR_FEATURES = 8  # rel. position (3), its world velocity in my frame (3), age, valid
-OBSTACLE_FEATURES = 5  # rel. vector to the closest point (3), signed distance (1), valid (1)
 NEVER = -(2**30)  # step index meaning "never happened"
 
 
@@ -467,14 +466,16 @@ def perceive(spec: CoreSpec, state: CoreState, xp) -> Perception:
 def observe(spec: CoreSpec, state: CoreState, xp, perception: Perception | None = None):
     """(N, obs_dim) float32 observations, built from onboard information only.
 
-    Layout: see ``FormationEnv``'s docstring and docs/env.md. ``perception`` may pass a
-    precomputed ``perceive(spec, state, xp)``.
+    Computes every block of ``envs.layout.LAYOUT`` by name and concatenates them in that
+    order, divided by ``layout.observation_scale`` and clipped to ``sensing.clip``.
+    ``perception`` may pass a precomputed ``perceive(spec, state, xp)``.
     """
     if perception is None:
         perception = perceive(spec, state, xp)
     sens = spec.sensing
     pos, psi, est = perception.positions, perception.headings, perception.leader
     n_slots, k = spec.n_neighbor_slots, sens.k_obstacles
+    dims = spec.layout_dims
     payload, age, valid = perception.neighbors
     error = (pos - (est.position + perception.offsets)) * spec.vertical_weight
     world = [error[:, None, :], est.velocity[:, None, :], payload[..., :3] - pos[:, None, :]]
@@ -493,17 +494,17 @@ def observe(spec: CoreSpec, state: CoreState, xp, perception: Perception | None 
         ],
         axis=-1,
     )
-    parts = [
-        spec.model_onehot,
-        body[:, 0] * est.known[:, None],
-        stack_last([xp.sin(heading_error), xp.cos(heading_error)], xp),
-        body_velocities(spec, state, xp),
-        body[:, 1],
-        est.known[:, None] * 1.0,
-        xp.reshape(nbr, (spec.n_followers, -1)),
-    ]
+    blocks = {
+        "vehicle_type": spec.model_onehot,
+        "formation_error": body[:, 0] * est.known[:, None],
+        "heading_error": stack_last([xp.sin(heading_error), xp.cos(heading_error)], xp),
+        "own_velocity": body_velocities(spec, state, xp),
+        "leader_velocity": body[:, 1],
+        "leader_known": est.known[:, None] * 1.0,
+        "neighbors": xp.reshape(nbr, (spec.n_followers, -1)),
+    }
     if k > 0 and spec.obstacles.n_obstacles == 0:
-        parts.append(xp.zeros((spec.n_followers, k * OBSTACLE_FEATURES)))
+        blocks["obstacles"] = xp.zeros((spec.n_followers, BLOCKS["obstacles"].size(dims)))
     elif k > 0:
         mf = perception.obstacle_valid[..., None]
         obs_feat = xp.concatenate(
@@ -514,31 +515,14 @@ def observe(spec: CoreSpec, state: CoreState, xp, perception: Perception | None 
             ],
             axis=-1,
         )
-        parts.append(xp.reshape(obs_feat, (spec.n_followers, -1)))
+        blocks["obstacles"] = xp.reshape(obs_feat, (spec.n_followers, -1))
     since = state.step - state.last_transmit
-    parts.append(xp.reshape(xp.minimum(since, 10**6), (-1, 1)))
+    blocks["steps_since_transmit"] = xp.reshape(xp.minimum(since, 10**6), (-1, 1))
+    parts = [blocks[b.name] for b in LAYOUT if b.name in blocks]  # k = 0: no obstacle block
     obs = xp.concatenate([xp.asarray(p, dtype=pos.dtype) for p in parts], axis=-1)
-    obs = obs / xp.asarray(_observation_scale(n_slots, k, sens), dtype=pos.dtype)
+    scale = observation_scale(dims, sens)
+    obs = obs / xp.asarray(scale, dtype=pos.dtype)
     return xp.minimum(xp.maximum(obs, -sens.clip), sens.clip).astype(xp.float32)
-
-
-@functools.lru_cache(maxsize=64)
-def _observation_scale(n_slots: int, k: int, sensing) -> np.ndarray:
-    """(obs_dim,) divisor of each observation component (1 for flags, one-hot, sin and cos)."""
-    pos, vel, age = sensing.position_scale, sensing.velocity_scale, sensing.age_scale
-    scale = (
-        [1.0] * len(MODEL_ORDER)
-        + [pos] * 3
-        + [1.0] * 2
-        + [vel] * 8
-        + [1.0]
-        + ([pos] * 3 + [vel] * 3 + [age, 1.0]) * n_slots
-        + ([pos] * 4 + [1.0]) * k
-        + [age]
-    )
-    scale = np.asarray(scale, dtype=float)
-    scale.flags.writeable = False
-    return scale
 
 
 class StepTerms(NamedTuple):
@@ -648,8 +632,6 @@ def initial_state(
     The leader transmits at step 0 (as at every multiple of its period); followers have not
     transmitted yet. ``noise`` drives that first channel step (delays and losses apply).
     """
-    from auv_marl.comm import init_channel_state
-
     state = CoreState(
         step=0,
         leader=xp.asarray(spec.initial_leader),
@@ -674,7 +656,6 @@ def initial_state(
 
 __all__ = [
     "MESSAGE_DIM",
-    "MODEL_ORDER",
     "ChannelNoise",
     "CoreNoise",
     "CoreState",

@@ -16,7 +16,7 @@ from pettingzoo import ParallelEnv
 
 from auv_marl import functional
 from auv_marl.envs import core
-from auv_marl.envs.build import MODEL_ORDER, build_core_spec
+from auv_marl.envs.build import build_core_spec
 from auv_marl.envs.metrics import EpisodeMetrics
 from auv_marl.envs.views import LocalView, build_views, link_tables
 from auv_marl.scenario import Scenario, load_scenario, scenario_env_id
@@ -45,29 +45,54 @@ class FormationEnv(ParallelEnv):
     control-mode actions; its own transmit component is ignored).
 
     **Observation** (float32, every component clipped to ``[−clip, clip]``), indices for K
-    neighbour slots and k obstacle slots (``spec.n_neighbor_slots``, ``sensing.k_obstacles``):
+    neighbour slots and k obstacle slots (``spec.n_neighbor_slots``, ``sensing.k_obstacles``);
+    the table is ``envs.layout.rst_table()``, and ``envs.layout.observation_slices(spec)``
+    gives each block's slice by name (indices for the T = 5 one-hot columns of a team of
+    ``Formation-v0`` types; each further model the team uses adds a column after them):
 
-    ======================  =====================================================  =========
-    indices                 meaning                                                scale
-    ======================  =====================================================  =========
-    0–4                     vehicle type one-hot: kinematic_auv, double_integrator_auv,
-                            auv5, auv5_full, usv3                                  –
-    5–7                     formation error p_i − (p̂_L + δ_i), own yaw frame       /pos
-    8–9                     sin, cos of heading error ψ_i − ψ̂_L                    –
-    10–14                   own velocity part, zero-padded: ν (dynamic models),
-                            pose rates (double_integrator_auv), last applied
-                            command (kinematic_auv)                               /vel
-    15–17                   leader velocity estimate, own yaw frame                /vel
-    18                      leader estimate known (1) or not (0)                   –
-    19 … 19+8K−1            per neighbour slot: relative position (3, own yaw
-                            frame), its velocity (3, own yaw frame), message age
-                            [steps], valid flag                                    /pos, /vel,
-                                                                                   /age
-    next 5k                 per obstacle slot (nearest first, within sensing
-                            range): vector to the closest surface point (3, own
-                            yaw frame), signed distance, valid flag                /pos
-    last                    steps since own last transmission                      /age
-    ======================  =====================================================  =========
+    ===============================  ========================================  ===================
+    indices                          meaning                                   scale
+    ===============================  ========================================  ===================
+    0–4                              vehicle type one-hot, order
+                                     `kinematic_auv, double_integrator_auv,
+                                     auv5, auv5_full, usv3`, then any other
+                                     model the team uses
+                                     (`env.vehicle_types`)                     –
+    5–7                              formation error `p_i − (p̂_L + δ_i(t))`
+                                     from the *leader estimate*; z component
+                                     0 for surface vessels; all 0 while the
+                                     leader is unknown (own yaw frame)         ÷pos
+    8–9                              `sin`, `cos` of `wrap(ψ_i − ψ̂_L)`; (0,
+                                     1) while the leader is unknown            –
+    10–14                            own velocity part, model order, zero-
+                                     padded to 5: kinematic `[u, v, w, r]`
+                                     (the inputs applied in the last step),
+                                     double integrator `[ẋ, ẏ, ż, θ̇, ψ̇]`
+                                     (relative to the water), auv5 `[u, v, w,
+                                     q, r]`, usv3 `[u, v, r, 0, 0]`; angular
+                                     rates use the same scale                  ÷vel
+    15–17                            leader velocity estimate (own yaw frame)  ÷vel
+    18                               leader estimate known (1) or not (0)      –
+    19 + 8s … 19 + 8s + 7            neighbour slot `s = 0..K−1`: held
+                                     position of the neighbour minus own
+                                     position (3, own yaw frame), the
+                                     neighbour's world velocity from its
+                                     message, *not* relative (3, own yaw
+                                     frame), age of the held message [steps],
+                                     valid flag                                ÷pos, ÷vel, ÷age, –
+    19 + 8K + 5j … 19 + 8K + 5j + 4  obstacle slot `j = 0..k−1` (nearest
+                                     first by signed distance, only those
+                                     with signed distance ≤ `sensing.range`):
+                                     vector from the vehicle to the closest
+                                     surface point; inside an obstacle it
+                                     points to the nearest exit (3, own yaw
+                                     frame), signed distance (negative
+                                     inside), valid flag                       ÷pos, ÷pos, –
+    19 + 8K + 5k (last)              steps since own last transmission: 0 in
+                                     the step the agent transmitted, 10⁶
+                                     before its first transmission (hence
+                                     `clip` after scaling)                     ÷age
+    ===============================  ========================================  ===================
 
     The leader estimate p̂_L uses only received messages: the held leader message advanced by
     its age when the agent is pinned, otherwise the a_ij-weighted mean of the neighbours'
@@ -447,7 +472,7 @@ class FormationEnv(ParallelEnv):
     @property
     def vehicle_types(self) -> tuple[str, ...]:
         """Vehicle model names in the order of the observation's one-hot block."""
-        return MODEL_ORDER
+        return self.spec_core.vehicle_types
 
     # ------------------------------------------------------------------ render
     def render(self):

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import auv_marl
-from auv_marl.envs.core import NEIGHBOR_FEATURES
+from auv_marl.envs.layout import observation_slices
 
 K_TX = 3  # the step at which auv_1 transmits
 
@@ -79,7 +79,8 @@ def test_message_arrives_after_the_link_delay_and_is_held_with_its_age(delay_ste
         np.testing.assert_allclose(r["payload"][:5], log[sent]["pose"])  # auv_1's sent state
     assert log[arrival]["age"] == delay_steps
     # the observation's neighbour slot shows it too: valid flag and scaled age
-    age_index, valid_index = 19 + NEIGHBOR_FEATURES - 2, 19 + NEIGHBOR_FEATURES - 1
+    slot0 = observation_slices(env.spec_core)["neighbors"].start  # fields: pos 3, vel 3, age, valid
+    age_index, valid_index = slot0 + 6, slot0 + 7
     age_scale = env.scenario.sensing.age_scale
     for r in log:
         assert r["obs"][valid_index] == float(r["valid"])

@@ -47,6 +47,8 @@ from auv_marl.baselines.drpsc.vehicles import AUVMap, USVMap
 from auv_marl.envs import core
 
 LAWS = ("drpsc", "ftsmc", "smc")
+SUPPORTED_KINDS = ("underactuated_auv", "surface_vessel")
+"""The vehicles of [DRPSC]: underactuated 5-DOF AUVs (eq. (14)–(15)) and USVs (eq. (6))."""
 TRIGGERS = ("memory", "relative")
 
 
@@ -88,7 +90,7 @@ class _Group:
                  theta_terms: bool = True, gains: dict | None = None) -> None:
         self.spec = group
         self.rows = slice(group.start, group.start + group.count)
-        self.auv = group.model.name == "auv5"
+        self.auv = group.model.kind == "underactuated_auv"  # else a surface vessel
         g = AUV_GAINS if self.auv else USV_GAINS
         self.gains = g = dataclasses.replace(g, **gains) if gains else g
         self.law = make_law(law, g, coupled=not self.auv, eta=0.05 if self.auv else 1.0)

@@ -88,7 +88,7 @@ def _errors(spec: Any, state: core.CoreState, controller_errors: tuple, xp: Any)
     rows = []
     for group, x, ce in zip(spec.groups, state.groups, controller_errors):
         off = offsets[group.start:group.start + group.count]
-        if group.model.name == "auv5":
+        if group.model.has_depth:  # AUV: 3-D distance; USV: x, y and heading errors
             d = x[:, :3] - lead[:3] - off
             rows.append(xp.concatenate([xp.sqrt(xp.sum(d * d, axis=1))[:, None], ce[:, 1:]], 1))
         else:

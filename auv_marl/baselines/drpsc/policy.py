@@ -22,10 +22,10 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from auv_marl.baselines.drpsc.controller import LAWS, TRIGGERS, TeamController
+from auv_marl.baselines.drpsc.controller import LAWS, SUPPORTED_KINDS, TRIGGERS, TeamController
 from auv_marl.baselines.drpsc.observer import LEADER_POS, LEADER_VEL, SEED_OFFSET
 from auv_marl.baselines.drpsc.params import PAPER_INITIAL_ESTIMATES
-from auv_marl.baselines.policy import action_size, register_policy
+from auv_marl.baselines.policy import action_size, register_policy, require_kinds
 from auv_marl.comm import sample_channel_noise
 
 BACKENDS = ("jax", "numpy")
@@ -33,13 +33,8 @@ BACKENDS = ("jax", "numpy")
 
 def check_scenario(spec: Any, name: str) -> None:
     """Raise ``ValueError`` saying what DRPSC needs if ``spec`` does not provide it."""
-    for group in spec.groups:
-        if group.model.name not in ("auv5", "usv3"):
-            raise ValueError(
-                f"{name}: group of {group.model.name!r} vehicles "
-                f"({', '.join(group.agent_names)}) is not supported; DRPSC needs "
-                "underactuated 'auv5' AUVs and/or 'usv3' surface vessels"
-            )
+    require_kinds(spec, SUPPORTED_KINDS, name,
+                  "DRPSC needs underactuated AUVs, eq. (14)–(15), and/or USVs, eq. (6)")
     if not spec.channels or "state" not in [c.name for c in spec.channels]:
         raise ValueError(f"{name}: needs the env's 'state' channel (leader messages)")
     graph = next(c for c in spec.channels if c.name == "state").graph
