@@ -15,7 +15,9 @@ Registered (:func:`make_pure_controller`):
   (``formation_pd.kinematic_formation_controls``);
 - ``drpsc``, ``ftsmc``, ``smc``: the team controller of [DRPSC] (``drpsc.TeamController``,
   the same pure step the ``drpsc`` Policy runs: PTSO leader observer, sliding-mode law,
-  PTADS, memory event-triggered actuator updates), with its comparator laws.
+  PTADS, memory event-triggered actuator updates), with its comparator laws;
+- ``pt_adrc``, ``adrc``, ``fixed_time``: the PT-ADRC team controller of [PT-ADRC]
+  (``pt_adrc.controller.step``, the same pure step the ``pt_adrc`` Policy runs).
 """
 
 from __future__ import annotations
@@ -29,6 +31,8 @@ from auv_marl import functional
 from auv_marl.baselines.drpsc.fast_loop import held_leader
 from auv_marl.baselines.drpsc.policy import check_scenario, team_controller
 from auv_marl.baselines.formation_pd import kinematic_formation_controls
+from auv_marl.baselines.pt_adrc import controller as pt_adrc_controller
+from auv_marl.baselines.pt_adrc.policy import PTADRCFamily
 from auv_marl.comm import sample_channel_noise
 from auv_marl.envs import core
 
@@ -134,11 +138,73 @@ class DRPSCController:
         return controls, xp.zeros(spec.n_followers, dtype=bool), policy_state
 
 
+@dataclass(frozen=True)
+class PTADRCController:
+    """The [PT-ADRC] team controller (or a comparator law) as a pure controller.
+
+    Each step: every follower's held ``state``-channel messages of its in-neighbours (the
+    channel's ``held_payload``/``held_send_step`` at the ``envs.views.link_tables`` slots)
+    feed ``pt_adrc.controller.step`` (UTABF, formation error, virtual and command laws,
+    FxTD, FxESO, ADS); τ is applied at once and every follower broadcasts its state
+    (``transmit`` on), as the ``pt_adrc`` Policy does. The host-only failure checks of the
+    Policy (an output leaving the UTABF tube, a diverging FxTD) are not raised here.
+
+    Attributes:
+        variant: ``"pt_adrc"``, ``"fixed_time"`` or ``"adrc"``.
+        params: Further ``PTADRCFamily`` parameters (``t_c``, ``ell``, gains …).
+
+    """
+
+    variant: str = "pt_adrc"
+    params: dict = field(default_factory=dict)
+    name: str = "pt_adrc"
+    _configs: dict = field(default_factory=dict, compare=False, repr=False)
+
+    def config(self, spec: Any) -> pt_adrc_controller.TeamConfig:
+        """The ``TeamConfig`` of ``spec`` (built once per spec)."""
+        if id(spec) not in self._configs:
+            family = PTADRCFamily(variant=self.variant, **self.params)
+            self._configs.clear()
+            self._configs[id(spec)] = (spec, family.team_config(spec))
+        return self._configs[id(spec)][1]
+
+    def init(self, spec: Any, state: functional.EnvState, xp: Any) -> Any:
+        """No follower started, observer states zero."""
+        self.config(spec)
+        return pt_adrc_controller.initial_state(spec.n_followers, xp)
+
+    def act(self, spec: Any, state: functional.EnvState, policy_state: Any, key: Any,
+            xp: Any) -> tuple:
+        """Saturated τ of every follower; transmit on."""
+        cfg = self.config(spec)
+        s = state.core
+        index = [c.name for c in spec.channels].index("state")
+        channel = s.channels[index]
+        receivers = np.arange(1, spec.n_followers + 1)[:, None]
+        sent = channel.held_send_step[receivers, cfg.senders]
+        valid = sent >= 0
+        onboard = pt_adrc_controller.Onboard(
+            step=s.step, states=xp.concatenate(s.groups, axis=0),
+            applied=xp.concatenate(s.applied, axis=0),
+            payload=channel.held_payload[receivers, cfg.senders],
+            age=xp.where(valid, s.step - sent, 0), valid=valid)
+        tau, policy_state, _ = pt_adrc_controller.step(cfg, policy_state, onboard, xp)
+        controls = tuple(tau[g.start:g.start + g.count] for g in spec.groups)
+        return controls, xp.ones(spec.n_followers, dtype=bool), policy_state
+
+
+def _pt_adrc(variant: str):
+    return lambda **kw: PTADRCController(variant=variant, params=kw, name=variant)
+
+
 _PURE = {
     "formation_pd": FormationPDController,
     "drpsc": lambda **kw: DRPSCController(**{"law": "drpsc", **kw}),
     "ftsmc": lambda **kw: DRPSCController(**{"law": "ftsmc", "name": "ftsmc", **kw}),
     "smc": lambda **kw: DRPSCController(**{"law": "smc", "name": "smc", **kw}),
+    "pt_adrc": _pt_adrc("pt_adrc"),
+    "adrc": _pt_adrc("adrc"),
+    "fixed_time": _pt_adrc("fixed_time"),
 }
 
 
@@ -158,6 +224,7 @@ def make_pure_controller(name: str, **params: Any) -> PureController:
 __all__ = [
     "DRPSCController",
     "FormationPDController",
+    "PTADRCController",
     "PureController",
     "list_pure_controllers",
     "make_pure_controller",

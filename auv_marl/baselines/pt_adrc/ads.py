@@ -22,13 +22,16 @@ and a forward-Euler step of it overshoots through the origin, flipping the sign 
 growing ‖ϖ‖ without bound — the opposite of the bounded ϖ that the analysis of eq. (23)
 (case ‖ϖ‖ ≥ σ) and Remark 4 rely on. The exact flow keeps ϖ, and thus the κ_S ϖ term of
 eq. (25), bounded (‖ϖ‖ ≈ σ while deeply saturated).
+
+:func:`ads_update` is the pure, batched step (array namespace ``xp``);
+:class:`AuxiliarySystem` holds one agent's ϖ over it.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from auv_marl.baselines.pt_adrc.terms import pt_term
+from auv_marl.baselines.pt_adrc.terms import as_float, pt_term
 
 
 class AuxiliarySystem:
@@ -71,19 +74,37 @@ class AuxiliarySystem:
 
     def update(self, delta_tau: np.ndarray, e2: np.ndarray, dt: float) -> np.ndarray:
         """Advance ϖ by ``dt`` (split scheme of the module docstring); return the new ϖ."""
-        h = dt / self.substeps
-        delta_tau = np.asarray(delta_tau, dtype=float)
-        coupling = (float(np.asarray(e2, float) @ (self.inv_mass * delta_tau))
-                    + 0.5 * float(delta_tau @ delta_tau))
-        sigma2 = self.sigma**2
-        for _ in range(self.substeps):
-            varpi = self.state
-            smooth = (-self.kappa2 * varpi + delta_tau
-                      - self.pt_gain * pt_term(varpi, self.h, self.beta1, self.beta2))
-            varpi = varpi + h * smooth
-            norm2 = float(varpi @ varpi)
-            if norm2 >= sigma2:  # exact flow of −φ: ‖ϖ‖² moves at −2c, down to σ² at most
-                target = max(norm2 - 2.0 * coupling * h, sigma2)
-                varpi = varpi * np.sqrt(target / norm2)
-            self.state = varpi
+        self.state = ads_update(self.kappa2, self.sigma, self.pt_gain, self.h, self.beta1,
+                                self.beta2, self.inv_mass, self.substeps, self.state,
+                                delta_tau, e2, dt)
         return self.state.copy()
+
+
+def _dot(a, b, xp):
+    """(...) inner products over the last axis (one BLAS dot per pair under numpy)."""
+    return xp.matmul(a[..., None, :], b[..., :, None])[..., 0, 0]
+
+
+def ads_update(kappa2: float, sigma: float, pt_gain: float, h: float, beta1: float,
+               beta2: float, inv_mass, substeps: int, varpi, delta_tau, e2, dt: float,
+               xp=np):
+    """ADS states ϖ (..., 3) advanced by ``dt`` (eq. (21)–(22)), batched over leading axes.
+
+    The split scheme of the module docstring; parameters as :class:`AuxiliarySystem`'s, with
+    ``varpi`` the state, Δτ = ``delta_tau``, e₂ = ``e2`` held over ``dt`` and ``xp`` the array
+    namespace.
+    """
+    step = dt / substeps
+    delta_tau, e2 = as_float(delta_tau, xp), as_float(e2, xp)
+    coupling = _dot(e2, inv_mass * delta_tau, xp) + 0.5 * _dot(delta_tau, delta_tau, xp)
+    sigma2 = sigma**2
+    for _ in range(substeps):
+        smooth = (-kappa2 * varpi + delta_tau
+                  - pt_gain * pt_term(varpi, h, beta1, beta2, xp=xp))
+        varpi = varpi + step * smooth
+        norm2 = _dot(varpi, varpi, xp)
+        outside = norm2 >= sigma2  # exact flow of −φ: ‖ϖ‖² moves at −2c, down to σ² at most
+        target = xp.maximum(norm2 - 2.0 * coupling * step, sigma2)
+        scale = xp.sqrt(target / xp.where(outside, norm2, 1.0))
+        varpi = xp.where(outside[..., None], varpi * scale[..., None], varpi)
+    return varpi

@@ -14,6 +14,7 @@ with e₂ = ν̄ − α, D of eq. (15), F̂ from the FxESO, φ₂ ≈ α̇ from 
 
 Signs reconstructed (the conversion lost the minus signs) from the Lyapunov steps (13), (26):
 α cancels ζ and makes V̇₁ negative; τ_c cancels F̂ − α̇ and the cross term e₁ᵀ(d+a)Π e₂.
+Both laws are batched over leading axes (array namespace ``xp``).
 """
 
 from __future__ import annotations
@@ -54,19 +55,21 @@ class LawGains:
 
 
 def virtual_law(gains: LawGains, e1: np.ndarray, zeta: np.ndarray, pi: np.ndarray,
-                weight: float) -> np.ndarray:
-    """α (3,) = desired [u, q, r] of eq. (14)."""
+                weight, xp=np) -> np.ndarray:
+    """α (..., 3) = desired [u, q, r] of eq. (14) (batched over leading axes)."""
     g = gains
-    nonlinear = g.k_virtual * pt_term(e1, g.h, g.beta1, g.beta2, g.epsilon1)
-    return np.linalg.solve(pi, -nonlinear - g.kappa1 * e1 - zeta) / weight
+    nonlinear = g.k_virtual * pt_term(e1, g.h, g.beta1, g.beta2, g.epsilon1, xp)
+    rhs = -nonlinear - g.kappa1 * e1 - zeta
+    return xp.linalg.solve(pi, rhs[..., None])[..., 0] / xp.asarray(weight)[..., None]
 
 
 def command_law(gains: LawGains, mass: np.ndarray, e1: np.ndarray, e2: np.ndarray,
-                pi: np.ndarray, weight: float, f_hat: np.ndarray, alpha_dot: np.ndarray,
-                varpi: np.ndarray) -> np.ndarray:
-    """τ_c (3,) = [τ_u, τ_q, τ_r] of eq. (25), before saturation [N, N·m, N·m]."""
+                pi: np.ndarray, weight, f_hat: np.ndarray, alpha_dot: np.ndarray,
+                varpi: np.ndarray, xp=np) -> np.ndarray:
+    """τ_c (..., 3) = [τ_u, τ_q, τ_r] of eq. (25), before saturation [N, N·m, N·m]."""
     g = gains
-    nonlinear = g.k_command * pt_term(e2, g.h, g.beta1, g.beta2)
-    accel = (-nonlinear - g.kappa3 * e2 - f_hat + alpha_dot - weight * pi.T @ e1
-             + g.kappa_s * varpi)
-    return np.asarray(mass, dtype=float) * accel
+    nonlinear = g.k_command * pt_term(e2, g.h, g.beta1, g.beta2, xp=xp)
+    coupling = xp.matmul(xp.asarray(weight)[..., None, None] * xp.swapaxes(pi, -1, -2),
+                         e1[..., None])[..., 0]
+    accel = (-nonlinear - g.kappa3 * e2 - f_hat + alpha_dot - coupling + g.kappa_s * varpi)
+    return (np.asarray(mass, dtype=float) if xp is np else xp.asarray(mass)) * accel

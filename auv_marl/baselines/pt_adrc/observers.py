@@ -22,6 +22,12 @@ fixed Euler step once |φ₁ − α| reaches ~10² (Table 4 TD ×4, h = 2.5 ms),
 then diverges (overflow) where the continuous one converges. :meth:`FixedTimeTD.update`
 therefore shortens the sub-step so that h·rate ≤ ``TD_STEP_RATE`` (it equals the fixed
 ``dt/substeps`` whenever the error is moderate, i.e. the scheme is unchanged there).
+
+**Pure, batched form.** :func:`td_update` and :func:`eso_predict` advance a batch of agents
+(leading axes) in an array namespace ``xp``; the classes hold one agent's state over them.
+The FxTD's sub-step count differs between agents: every agent runs its own sequence of
+sub-steps (the arithmetic of one agent alone), masked once its step is done, in a loop that
+ends when all are done — a Python loop under numpy, ``jax.lax.while_loop`` under JAX.
 """
 
 from __future__ import annotations
@@ -30,7 +36,8 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from auv_marl.baselines.pt_adrc.terms import sig
+from auv_marl.baselines.pt_adrc.terms import as_float, sig
+from auv_marl.functional import jax_namespace
 
 TD_STEP_RATE = 0.5  # largest h × local rate of an FxTD sub-step (see the module docstring)
 TD_MAX_SUBSTEPS = 10_000  # per control step; only reached by a diverging input α
@@ -84,47 +91,93 @@ class FixedTimeTD:
         self.phi1 = np.array(alpha, dtype=float)
         self.phi2 = np.zeros_like(self.phi1)
 
-    def _rate(self, err: np.ndarray) -> float:
-        """Local rate [1/s] of the q-terms at error ``err`` (see the module docstring)."""
-        g = self.gains
-        mag = float(np.max(np.abs(err)))
-        if mag == 0.0:
-            return 0.0
-        return (g.lam2 * g.q1 * mag ** (g.q1 - 1.0)
-                + np.sqrt(g.lam4 * g.q2 * mag ** (g.q2 - 1.0)))
-
     def update(self, alpha: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
         """Advance by ``dt`` with α held; return (φ₁, φ₂) ≈ (α, α̇).
 
         Euler sub-steps of ``dt/substeps``, shortened where the error is large so that
-        h·rate ≤ ``TD_STEP_RATE`` (module docstring).
+        h·rate ≤ ``TD_STEP_RATE`` (module docstring; :func:`td_update`).
 
         Raises:
             FloatingPointError: if α or the TD state is not finite, or the step needs more
                 than ``TD_MAX_SUBSTEPS`` sub-steps.
 
         """
-        g = self.gains
         alpha = np.asarray(alpha, dtype=float)
         if not (np.all(np.isfinite(alpha)) and np.all(np.isfinite(self.phi1))
                 and np.all(np.isfinite(self.phi2))):
             raise FloatingPointError(f"FxTD: non-finite input α = {alpha} or state")
-        base = dt / self.substeps
-        left, count = dt, 0
-        while left > 1e-12 * dt:
-            err = self.phi1 - alpha
-            rate = self._rate(err)
-            h = min(base, left, TD_STEP_RATE / rate if rate > 0.0 else base)
-            d1 = -g.lam1 * sig(err, g.p1) - g.lam2 * sig(err, g.q1) + self.phi2
-            d2 = -g.lam3 * sig(err, g.p2) - g.lam4 * sig(err, g.q2)
-            self.phi1 = self.phi1 + h * d1
-            self.phi2 = self.phi2 + h * d2
-            left -= h
-            count += 1
-            if count > TD_MAX_SUBSTEPS:
-                raise FloatingPointError(f"FxTD: more than {TD_MAX_SUBSTEPS} sub-steps "
-                                         f"(|φ₁ − α| = {np.max(np.abs(err)):.3g})")
+        phi1, phi2, count = td_update(self.gains, self.phi1, self.phi2, alpha, dt,
+                                      self.substeps)
+        if count > TD_MAX_SUBSTEPS:
+            raise FloatingPointError(f"FxTD: more than {TD_MAX_SUBSTEPS} sub-steps "
+                                     f"(|φ₁ − α| = {np.max(np.abs(phi1 - alpha)):.3g})")
+        self.phi1, self.phi2 = phi1, phi2
         return self.phi1.copy(), self.phi2.copy()
+
+
+def td_rate(gains: TDGains, err, xp=np):
+    """(...) local rate [1/s] of the q-terms at errors ``err`` (..., d) (module docstring)."""
+    g = gains
+    mag = xp.max(xp.abs(err), axis=-1)
+    rate = (g.lam2 * g.q1 * mag ** (g.q1 - 1.0)
+            + xp.sqrt(g.lam4 * g.q2 * mag ** (g.q2 - 1.0)))
+    return xp.where(mag == 0.0, 0.0, rate)
+
+
+def td_update(gains: TDGains, phi1, phi2, alpha, dt: float, substeps: int = 4, xp=np,
+              active=None) -> tuple:
+    """Advance FxTDs (eq. (20)) by ``dt`` with α held: ``(φ₁, φ₂, sub-steps per agent)``.
+
+    Args:
+        gains: FxTD gains.
+        phi1: (..., d) φ₁.
+        phi2: (..., d) φ₂.
+        alpha: (..., d) the held input α.
+        dt: Control step [s].
+        substeps: Nominal sub-steps (length ``dt/substeps``, shortened where
+            h·rate > ``TD_STEP_RATE``).
+        xp: Array namespace.
+        active: (...) bool, the agents to advance (default all); the others keep their state.
+
+    Each agent's sub-steps stop when its step is done, or after ``TD_MAX_SUBSTEPS + 1``
+    sub-steps (the count then exceeds ``TD_MAX_SUBSTEPS``: a diverging input).
+    """
+    g = gains
+    phi1, phi2, alpha = as_float(phi1, xp), as_float(phi2, xp), as_float(alpha, xp)
+    base = dt / substeps
+    shape = phi1.shape[:-1]
+    done_below = 1e-12 * dt
+    left = xp.full(shape, dt) if xp is np else xp.full(shape, dt, dtype=phi1.dtype)
+    count = xp.zeros(shape, dtype=int) if xp is np else xp.zeros(shape, dtype=xp.int32)
+    if active is not None:
+        left = xp.where(active, left, 0.0)
+
+    def running(carry):
+        left, count = carry[2], carry[3]
+        return (left > done_below) & (count <= TD_MAX_SUBSTEPS)
+
+    def body(carry):
+        phi1, phi2, left, count = carry
+        run = running(carry)
+        err = phi1 - alpha
+        rate = td_rate(g, err, xp)
+        limit = TD_STEP_RATE / xp.where(rate > 0.0, rate, 1.0)
+        h = xp.minimum(xp.minimum(base, left), xp.where(rate > 0.0, limit, base))
+        d1 = -g.lam1 * sig(err, g.p1, xp) - g.lam2 * sig(err, g.q1, xp) + phi2
+        d2 = -g.lam3 * sig(err, g.p2, xp) - g.lam4 * sig(err, g.q2, xp)
+        step = run[..., None]
+        return (xp.where(step, phi1 + h[..., None] * d1, phi1),
+                xp.where(step, phi2 + h[..., None] * d2, phi2),
+                xp.where(run, left - h, left), count + run)
+
+    carry = (phi1, phi2, left, count)
+    if xp is np:
+        while np.any(running(carry)):
+            carry = body(carry)
+    else:
+        jax, _ = jax_namespace()
+        carry = jax.lax.while_loop(lambda c: xp.any(running(c)), body, carry)
+    return carry[0], carry[1], carry[3]
 
 
 @dataclass(frozen=True)
@@ -161,17 +214,38 @@ class FixedTimeESO:
 
     def predict(self, x2: np.ndarray, tau: np.ndarray, dt: float) -> None:
         """Advance (x̂₂, F̂) over one step from the measurement x₂ and applied input τ̄."""
-        g = self.gains
-        h = dt / self.substeps
-        for _ in range(self.substeps):
-            xt = self.x_hat - x2
-            dx = (self.f_hat + self.inv_mass * tau - g.k1 * sig(xt, g.s1) - g.k2 * sig(xt, g.s2))
-            df = (-g.k3 * sig(xt, 2 * g.s1 - 1) - g.k4 * sig(xt, 2 * g.s2 - 1)
-                  - g.k0 * np.sign(xt))
-            self.x_hat = self.x_hat + h * dx
-            self.f_hat = self.f_hat + h * df
+        self.x_hat, self.f_hat = eso_predict(self.gains, self.inv_mass, self.x_hat, self.f_hat,
+                                             x2, tau, dt, self.substeps)
 
     def correct(self, x2: np.ndarray) -> np.ndarray:
         """Record the new measurement; return F̂."""
         self._x_tilde = self.x_hat - x2
         return self.f_hat.copy()
+
+
+def eso_predict(gains: ESOGains, inv_mass, x_hat, f_hat, x2, tau, dt: float,
+                substeps: int = 1, xp=np) -> tuple:
+    """FxESOs (eq. (24)) over one step, input held: the new ``(x̂₂, F̂)``, each (..., d).
+
+    Args:
+        gains: FxESO gains.
+        inv_mass: (..., d) nominal M̄⁻¹ diagonal.
+        x_hat: (..., d) x̂₂.
+        f_hat: (..., d) F̂.
+        x2: (..., d) the measurement x₂ = ν̄.
+        tau: (..., d) applied input τ̄.
+        dt: Control step [s].
+        substeps: Forward-Euler sub-steps.
+        xp: Array namespace.
+
+    """
+    g = gains
+    h = dt / substeps
+    for _ in range(substeps):
+        xt = x_hat - x2
+        dx = (f_hat + inv_mass * tau - g.k1 * sig(xt, g.s1, xp) - g.k2 * sig(xt, g.s2, xp))
+        df = (-g.k3 * sig(xt, 2 * g.s1 - 1, xp) - g.k4 * sig(xt, 2 * g.s2 - 1, xp)
+              - g.k0 * xp.sign(xt))
+        x_hat = x_hat + h * dx
+        f_hat = f_hat + h * df
+    return x_hat, f_hat

@@ -4,7 +4,10 @@ All three act on LocalViews only: own state, held ``state``-channel messages of 
 in-neighbours (node 0 = the virtual leader, for pinned agents), the formation design
 δ_i(t) and the *nominal* WL-2 inertia M̄ = diag(m11, m55, m66); the lumped unknown dynamics
 (Coriolis, damping, restoring, the disturbance, any model error) are left to the FxESO.
-They transmit their state every step.
+They transmit their state every step. The law is :func:`.controller.step`, pure and batched
+over the followers: the policies stack their LocalViews into its ``Onboard`` and run it with
+numpy; ``baselines.pure.PTADRCController`` runs the same step on the env's core state under
+``jax.jit``.
 
 Parameters (Table 4) are the defaults; ``t_c=None`` takes ``T_c`` from the scenario's
 ``baseline:`` section (``baseline_params.PTADRCParams``; 6 s in ``pt_adrc_spiral_dive``).
@@ -19,13 +22,26 @@ from typing import Any
 
 import numpy as np
 
-from auv_marl.baselines.policy import action_size, control_action, register_policy
-from auv_marl.baselines.pt_adrc.agent import AgentController, ControllerConfig
+from auv_marl.baselines.policy import (
+    action_size,
+    control_action,
+    register_policy,
+    require_kinds,
+)
+from auv_marl.baselines.pt_adrc.controller import (
+    ControllerState,
+    Onboard,
+    TeamConfig,
+    initial_state,
+    raise_failures,
+    step,
+)
 from auv_marl.baselines.pt_adrc.laws import LawGains
 from auv_marl.baselines.pt_adrc.observers import ESOGains, TDGains
 from auv_marl.baselines.pt_adrc.terms import pt_gain
-from auv_marl.baselines.pt_adrc.utabf import SinusoidalBounds
+from auv_marl.baselines.pt_adrc.utabf import SinusoidalBounds, check_margins
 from auv_marl.baselines.pt_adrc.virtual_point import virtual_point
+from auv_marl.envs.views import link_tables
 
 DEFAULT_TD_SCALE = 4.0
 """Default FxTD: Table 4's on a clock 4× faster (``TDGains().time_scaled(4)``).
@@ -82,23 +98,22 @@ class PTADRCFamily:
         self.kappa_s, self.ads_kappa2, self.ads_sigma = kappa_s, ads_kappa2, ads_sigma
         self.td_gains = TDGains().time_scaled(DEFAULT_TD_SCALE) if td is None else td
         self.eso_gains = ESOGains() if eso is None else eso
-        self._agents: dict[str, AgentController] = {}
+        self._cfg: TeamConfig | None = None
+        self._state: ControllerState | None = None
+        self._diag = None
         self._transmissions = 0
         self._saturated = 0
         self._inputs = 0
 
-    # ------------------------------------------------------------------ protocol
-    def reset(self, env: Any, seed: int | None) -> None:
-        """Bind to ``env``; raise ValueError if it is not a leader-pinned auv5 formation."""
-        del seed
-        spec = env.spec_core
-        for group in spec.groups:
-            if group.model.name != "auv5":
-                raise ValueError(
-                    f"{self.name}: needs underactuated 5-DOF AUVs (model 'auv5', inputs "
-                    f"[tau_u, tau_q, tau_r]); group {group.agent_names} has model "
-                    f"{group.model.name!r}"
-                )
+    def team_config(self, spec: Any) -> TeamConfig:
+        """The :class:`TeamConfig` of ``spec`` (also for the pure controller).
+
+        Raises:
+            ValueError: if ``spec`` is not a leader-pinned auv5 formation with a spanning
+                tree on its ``state`` channel.
+
+        """
+        require_kinds(spec, ("underactuated_auv",), self.name, "inputs [tau_u, tau_q, tau_r]")
         names = [c.name for c in spec.channels]
         if "state" not in names:
             raise ValueError(f"{self.name}: needs a 'state' channel (scenario has {names})")
@@ -111,7 +126,7 @@ class PTADRCFamily:
             "channel 'state'")
         t_c = self.t_c
         if t_c is None:
-            t_c = env.scenario.baseline.pt_adrc.T_c
+            t_c = spec.scenario.baseline.pt_adrc.T_c
             t_c = 6.0 if t_c is None else float(t_c)
         self.t_c_used = t_c
         k_pt = pt_gain(self.h, t_c, self.beta1, self.beta2)
@@ -119,54 +134,93 @@ class PTADRCFamily:
         gains = LawGains(k_virtual=k_law, k_command=k_law, h=self.h, beta1=self.beta1,
                          beta2=self.beta2, epsilon1=self.epsilon1, kappa1=self.kappa1,
                          kappa3=self.kappa3, kappa_s=self.kappa_s)
-        self._formation = spec.formation
-        self._dt = spec.dt
+        links = link_tables(spec)[names.index("state")]
+        slots = np.zeros(links.padded.shape, dtype=bool)
+        weights = np.zeros(links.padded.shape)
+        for i, w in enumerate(links.weights):
+            slots[i, : len(w)] = True
+            weights[i, : len(w)] = w
+        mass = np.concatenate([
+            np.tile([[g.params_nominal.m11, g.params_nominal.m55, g.params_nominal.m66]],
+                    (g.count, 1)) for g in spec.groups]).astype(float)
+        limit = np.concatenate([np.tile(np.asarray(g.input_limit, float), (g.count, 1))
+                                for g in spec.groups])
+        return TeamConfig(
+            gains=gains, td=self.td_gains, eso=self.eso_gains, ads_kappa2=self.ads_kappa2,
+            ads_sigma=self.ads_sigma, ads_gain=k_law, ell=self.ell, bounds=self.bounds,
+            formation=spec.formation, mass=mass, limit=limit, dt=spec.dt,
+            senders=np.asarray(links.padded), weights=weights, slots=slots)
+
+    def check_start(self, cfg: TeamConfig, states: np.ndarray, t: float, agents: list) -> None:
+        """Raise ValueError if a follower's x_1(0) is outside the output bounds (Theorem 1)."""
+        x1 = virtual_point(states, self.ell) - np.asarray(cfg.formation.offsets(t, 0.0, np))
+        for name, row in zip(agents, x1):
+            if np.any(self.bounds.violated(row, t)):
+                lower, upper = self.bounds.interval(t)
+                raise ValueError(
+                    f"{self.name}: agent {name!r} starts outside the output bounds "
+                    f"(x_1 = {np.round(row, 3).tolist()}, bounds {lower.tolist()} .. "
+                    f"{upper.tolist()}); the UTABF needs x_1(0) inside (Theorem 1)"
+                )
+
+    # ------------------------------------------------------------------ protocol
+    def reset(self, env: Any, seed: int | None) -> None:
+        """Bind to ``env``; raise ValueError if it is not a leader-pinned auv5 formation."""
+        del seed
+        spec = env.spec_core
+        self._cfg = self.team_config(spec)
         self._size = action_size(env)
-        self._agents = {}
+        self._names = [name for g in spec.groups for name in g.agent_names]
         views = env.local_views()
-        for group in spec.groups:
-            p = group.params_nominal
-            config = ControllerConfig(
-                gains=gains, td=self.td_gains, eso=self.eso_gains, ads_kappa2=self.ads_kappa2,
-                ads_sigma=self.ads_sigma, ads_gain=k_law, ell=self.ell, bounds=self.bounds,
-                mass=np.array([p.m11, p.m55, p.m66], float),
-                limit=np.asarray(group.input_limit, float), dt=spec.dt,
-            )
-            for name in group.agent_names:
-                view = views[name]
-                offset = self._offsets(view.t)[0][view.index]
-                x1 = virtual_point(view.state, self.ell) - offset
-                if np.any(self.bounds.violated(x1, view.t)):
-                    lower, upper = self.bounds.interval(view.t)
-                    raise ValueError(
-                        f"{self.name}: agent {name!r} starts outside the output bounds "
-                        f"(x_1 = {np.round(x1, 3).tolist()}, bounds {lower.tolist()} .. "
-                        f"{upper.tolist()}); the UTABF needs x_1(0) inside (Theorem 1)"
-                    )
-                self._agents[name] = AgentController(config, spec.formation, view.index)
+        t = views[self._names[0]].t
+        self.check_start(self._cfg, np.stack([views[a].state for a in self._names]), t,
+                         self._names)
+        self._state = initial_state(spec.n_followers)
+        self._diag = None
         self._transmissions = self._saturated = self._inputs = 0
 
-    def _offsets(self, t: float) -> tuple[np.ndarray, np.ndarray]:
-        """δ(t) (n, 3) and δ̇(t) (n, 3) of the (shared) formation design."""
-        return (np.asarray(self._formation.offsets(t, 0.0, np)),
-                np.asarray(self._formation.offset_rates(t, 0.0, 0.0, np)))
+    def _onboard(self, views: dict[str, Any]) -> Onboard:
+        """The batched onboard information of the followers' LocalViews."""
+        cfg, n = self._cfg, len(self._names)
+        payload = np.zeros(cfg.senders.shape + (10,))
+        age = np.zeros(cfg.senders.shape, dtype=int)
+        valid = np.zeros(cfg.senders.shape, dtype=bool)
+        for i, name in enumerate(self._names):
+            msgs = views[name].messages["state"]
+            k = len(msgs.senders)
+            payload[i, :k], age[i, :k], valid[i, :k] = msgs.payload, msgs.age_steps, msgs.valid
+        view = views[self._names[0]]
+        return Onboard(step=view.step,
+                       states=np.stack([np.asarray(views[a].state, float) for a in self._names]),
+                       applied=np.stack([np.asarray(views[a].applied, float)
+                                         for a in self._names]).reshape(n, 3),
+                       payload=payload, age=age, valid=valid)
 
     def act(self, views: dict[str, Any]) -> dict[str, np.ndarray]:
         """τ / input_limit per agent (zero-padded), and transmit every step."""
+        onboard = self._onboard(views)
+        tau, state, diag = step(self._cfg, self._state, onboard)
+        if np.any(diag.ready):
+            low, up, _, _ = self.bounds.at(onboard.step * self._cfg.dt)
+            check_margins(low, up, np.asarray(self.bounds.margin_lower),
+                          np.asarray(self.bounds.margin_upper))
+        raise_failures(diag)
+        self._state, self._diag = state, diag
+        scaled = tau / self._cfg.limit
+        index = {name: i for i, name in enumerate(self._names)}
         actions = {}
-        offsets = offset_rates = None
         for agent in sorted(views):
-            view = views[agent]
-            if offsets is None:
-                offsets, offset_rates = self._offsets(view.t)
-            ctrl = self._agents[agent]
-            tau = ctrl.step(view, offsets, offset_rates)
-            scaled = tau / ctrl.cfg.limit
+            row = scaled[index[agent]]
             self._transmissions += 1
-            self._saturated += int(np.any(np.abs(scaled) >= 1.0 - 1e-9))
+            self._saturated += int(np.any(np.abs(row) >= 1.0 - 1e-9))
             self._inputs += 1
-            actions[agent] = control_action(self._size, scaled, True)
+            actions[agent] = control_action(self._size, row, True)
         return actions
+
+    @property
+    def state(self) -> ControllerState:
+        """The :class:`ControllerState` after the last ``act``."""
+        return self._state
 
     def stats(self) -> dict[str, Any]:
         """Transmissions and the fraction of agent-steps with a saturated input."""
@@ -175,7 +229,16 @@ class PTADRCFamily:
 
     def diagnostics(self) -> dict[str, dict[str, np.ndarray]]:
         """Per agent, the last internal signals (e1, e2, α, F̂, x̃, ϖ, τ_c) — for evaluation."""
-        return {name: dict(ctrl.diag) for name, ctrl in self._agents.items()}
+        d = self._diag
+        out: dict[str, dict[str, np.ndarray]] = {name: {} for name in self._names}
+        if d is None:
+            return out
+        for i, name in enumerate(self._names):
+            if d.ready[i]:
+                out[name] = {"e1": d.e1[i], "e2": d.e2[i], "alpha": d.alpha[i],
+                             "f_hat": d.f_hat[i], "x_tilde": d.x_tilde[i],
+                             "varpi": d.varpi[i].copy(), "tau_c": d.tau_c[i]}
+        return out
 
 
 @register_policy("pt_adrc")

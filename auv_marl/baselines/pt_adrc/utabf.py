@@ -51,13 +51,15 @@ class SinusoidalBounds:
     margin_lower: tuple = (0.5, 0.5, 0.5)
     margin_upper: tuple = (0.5, 0.5, 0.5)
 
-    def at(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """(x̲, x̄, ẋ̲, x̄̇) at time ``t`` [s], each (3,)."""
-        s, c = np.sin(self.omega * t), np.cos(self.omega * t)
+    def at(self, t: float, xp=np) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(x̲, x̄, ẋ̲, x̄̇) at time ``t`` [s], each (3,) (``xp``: numpy or ``jax.numpy``)."""
+        s, c = xp.sin(self.omega * t), xp.cos(self.omega * t)
         low = np.asarray(self.lower_const, float) - self.amplitude * s
         up = np.asarray(self.upper_const, float) + self.amplitude * s
         rate = self.amplitude * self.omega * c
-        return low, up, np.where(np.isfinite(low), -rate, 0.0), np.where(np.isfinite(up), rate, 0.0)
+        finite_low = np.isfinite(np.asarray(self.lower_const, float))
+        finite_up = np.isfinite(np.asarray(self.upper_const, float))
+        return low, up, xp.where(finite_low, -rate, 0.0), xp.where(finite_up, rate, 0.0)
 
     def interval(self, t: float) -> tuple[np.ndarray, np.ndarray]:
         """(lower, upper) = (−x̲(t), x̄(t)), each (3,) [m]."""
@@ -77,10 +79,34 @@ UNBOUNDED = SinusoidalBounds(
 """No output constraint: the UTABF is the identity (Remark 1)."""
 
 
+def utabf_images(x, low, up, low_rate, up_rate, margin_low, margin_up, xp=np) -> tuple:
+    """(S, Γ, ρ, inside) of eq. (6)–(7), element-wise over the last axis (3 components).
+
+    The pure form of :func:`utabf` (same arguments, array namespace ``xp``): it does not
+    check, and ``inside`` (..., 3) bool says where x is strictly inside the bounds (S is
+    meaningless elsewhere).
+    """
+    x = np.asarray(x, dtype=float) if xp is np else xp.asarray(x)
+    free = ~(xp.isfinite(low) & xp.isfinite(up))
+    lo = xp.where(free, 1.0, low)
+    hi = xp.where(free, 1.0, up)
+    ml = xp.where(free, 0.0, margin_low)
+    mu = xp.where(free, 0.0, margin_up)
+    a = lo + x
+    b = hi - x
+    inside = free | ((a > 0) & (b > 0))
+    a = xp.where(free, 1.0, a)
+    b = xp.where(free, 1.0, b)
+    s = 0.5 * (lo * x + ml**2) / a + 0.5 * (hi * x - mu**2) / b
+    gamma = 0.5 * (lo**2 - ml**2) / a**2 + 0.5 * (hi**2 - mu**2) / b**2
+    rho = 0.5 * low_rate * (x**2 - ml**2) / a**2 + 0.5 * up_rate * (mu**2 - x**2) / b**2
+    return (xp.where(free, x, s), xp.where(free, 1.0, gamma), xp.where(free, 0.0, rho), inside)
+
+
 def utabf(x: np.ndarray, low: np.ndarray, up: np.ndarray, low_rate: np.ndarray,
           up_rate: np.ndarray, margin_low: np.ndarray, margin_up: np.ndarray,
           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(S, Γ, ρ) of eq. (6)–(7), element-wise over the last axis (3 components).
+    """(S, Γ, ρ) of eq. (6)–(7), element-wise over the last axis (3 components), checked.
 
     Args:
         x: (..., 3) constrained output (x_{i,1} = η̄_i − δ_i) [m].
@@ -96,22 +122,17 @@ def utabf(x: np.ndarray, low: np.ndarray, up: np.ndarray, low_rate: np.ndarray,
             violates x̲² > X̲², x̄² > X̄².
 
     """
-    x = np.asarray(x, dtype=float)
-    free = ~(np.isfinite(low) & np.isfinite(up))
-    lo = np.where(free, 1.0, low)
-    hi = np.where(free, 1.0, up)
-    ml = np.where(free, 0.0, margin_low)
-    mu = np.where(free, 0.0, margin_up)
-    if np.any(~free & ((lo**2 <= ml**2) | (hi**2 <= mu**2))):
-        raise ValueError(f"UTABF: need x̲² > X̲² and x̄² > X̄² (x̲={low}, x̄={up})")
-    a = lo + x
-    b = hi - x
-    inside = free | ((a > 0) & (b > 0))
+    check_margins(low, up, margin_low, margin_up)
+    s, gamma, rho, inside = utabf_images(x, low, up, low_rate, up_rate, margin_low, margin_up)
     if not np.all(inside):
         raise ValueError(f"UTABF: output {x} outside the bounds (-{low}, {up})")
-    a = np.where(free, 1.0, a)
-    b = np.where(free, 1.0, b)
-    s = 0.5 * (lo * x + ml**2) / a + 0.5 * (hi * x - mu**2) / b
-    gamma = 0.5 * (lo**2 - ml**2) / a**2 + 0.5 * (hi**2 - mu**2) / b**2
-    rho = 0.5 * low_rate * (x**2 - ml**2) / a**2 + 0.5 * up_rate * (mu**2 - x**2) / b**2
-    return (np.where(free, x, s), np.where(free, 1.0, gamma), np.where(free, 0.0, rho))
+    return s, gamma, rho
+
+
+def check_margins(low, up, margin_low, margin_up) -> None:
+    """Raise ValueError unless x̲² > X̲² and x̄² > X̄² on every constrained component."""
+    free = ~(np.isfinite(low) & np.isfinite(up))
+    lo, hi = np.where(free, 1.0, low), np.where(free, 1.0, up)
+    ml, mu = np.where(free, 0.0, margin_low), np.where(free, 0.0, margin_up)
+    if np.any(~free & ((lo**2 <= ml**2) | (hi**2 <= mu**2))):
+        raise ValueError(f"UTABF: need x̲² > X̲² and x̄² > X̄² (x̲={low}, x̄={up})")
