@@ -35,7 +35,11 @@ controller from the same initial state and model draw).
 ``trigger_ablation`` and ``disturbance_variation_events`` (and ``python -m
 auv_marl.evaluation.reproduce_drpsc``) give the transmission analysis of
 docs/baselines/drpsc.md: laws × triggers × eq. (46) variants, disturbance on/off, the
-continuous loop, and the events needed just to follow the disturbance.
+continuous loop, and the events needed just to follow the disturbance (the closed-form
+lower bound :func:`events_lower_bound`). ``surge_rejection_sweep`` (``python -m
+auv_marl.evaluation.reproduce_drpsc --surge-sweep --steps 35000 [--plots DIR]``) lowers
+the AUV's surge disturbance rejection (Υ on u only) and measures τ_u transmissions against
+ρ RMSE next to the paper's point.
 """
 
 from __future__ import annotations
@@ -82,6 +86,10 @@ CLAIMS = {
     "transmissions_at_most_10pct": "DRPSC transmits on <= 10 % of samples on every channel",
     "transmissions_at_most_half": "DRPSC transmits at most half of min(FTSMC, SMC) on every "
                                   "channel",
+    "control_sd_smaller": "DRPSC's SD of the applied control is below both comparators' on "
+                          "every channel",
+    "rmse_lower_normal": "DRPSC's RMSE at the paper's disturbance level is below both "
+                         "comparators' on every axis",
 }
 """Headline claims of the paper (§5.2) evaluated per start by :func:`claim_holds`."""
 
@@ -89,6 +97,35 @@ FIGURES = ("convergence_time_s", "control_sd", "rmse_normal", "rmse_large", "rms
            "transmissions", "transmission_pct", "min_inter_event_s",
            "ptso_error_ratio_at_t_ob", "tau_u_steady_pct")
 """Per-start figures (``tau_u_steady_pct``: see :func:`measure_start`)."""
+
+
+def events_lower_bound(f: np.ndarray, xi1: float, held: float, xi2: float) -> dict[str, float]:
+    """Fewest events a held command that cancels ``f`` needs, in closed form.
+
+    ``f``: the disturbance at the samples of a window.  The trigger's threshold is at most
+    θ = ξ₁ max|τ_E| + ξ₂ (``held`` = max|τ_E|; METM's ξ₁(κ₁|τ_E(t)| + κ₂|τ_E(t − Λ)|) with
+    κ₁ + κ₂ = 1 is bounded the same way).  A command τ̄_k = f_k (+ a constant) keeps
+    |τ̄_k − τ_E,k| < θ at every sample, and an event moves τ_E by less than θ + δ, δ =
+    max_k |f_{k+1} − f_k| (the gap was < θ one sample before).  On each of the P monotone
+    pieces of the sampled f, τ_E must then cover the piece's rise or fall less 2θ (it may
+    start and end up to θ inside), so TV(τ_E) ≥ TV(f) − 2θP and
+
+        N ≥ (TV(f) − 2θP) / (θ + δ),    P = turning points of f + 1.
+
+    Returns ``events`` (that bound, ≥ 0), ``naive`` (TV(f)/θ: ignores the overshoot and the
+    slack, so it is an estimate, not a bound), ``total_variation``, ``threshold`` θ,
+    ``max_step_change`` δ and ``turning_points``.
+    """
+    f = np.asarray(f, float)
+    d = np.diff(f)
+    tv = float(np.abs(d).sum())
+    moving = d[d != 0.0]
+    turns = int(np.count_nonzero(np.sign(moving[1:]) != np.sign(moving[:-1])))
+    theta = float(xi1 * held + xi2)
+    delta = float(np.abs(d).max()) if d.size else 0.0
+    return {"events": max(0.0, (tv - 2.0 * theta * (turns + 1)) / (theta + delta)),
+            "naive": tv / theta, "total_variation": tv, "threshold": theta,
+            "max_step_change": delta, "turning_points": turns}
 
 
 def make_scenario_env(disturbance_scale: float = 1.0, max_steps: int | None = None,
@@ -153,11 +190,11 @@ def measure_start(errors: dict, applied: np.ndarray, est_err: np.ndarray,
         ``{figure: {agent: {axis or channel: value}}}`` for the figures of ``FIGURES``.
         ``tau_u_steady_pct`` (AUV only), over the window t ≥ ``STEADY_FROM_S`` (the whole
         run if it ends less than 5 s later): ``measured``, the share of the window's
-        samples at which the held τ_u changed, and ``needed``, TV(f_u) / (ξ₁ max|τ_E| + ξ₂)
-        over the window as a share of its samples. Between two events
-        |τ̄ − τ_E| < ξ₁|τ_E| + ξ₂, so a held command that cancels f_u needs at least that
-        many events; a ``needed`` above 10 % rules out the ≤ 10 % claim for any controller
-        that rejects the printed disturbance.
+        samples at which the held τ_u changed; ``needed``, the closed-form lower bound
+        (:func:`events_lower_bound`) on the events of a held command that cancels f_u, with
+        θ = ξ₁ max|τ_E| + ξ₂ of this run, as a share of the window's samples; ``naive``,
+        TV(f_u)/θ (an estimate, not a bound). A ``needed`` above 10 % rules out the ≤ 10 %
+        claim for any controller that cancels the printed disturbance.
 
     """
     dt, steps = info["dt"], info["steps"]
@@ -188,12 +225,13 @@ def measure_start(errors: dict, applied: np.ndarray, est_err: np.ndarray,
             w0 = int(round(STEADY_FROM_S / dt)) if steps * dt >= STEADY_FROM_S + 5.0 else 0
             window = applied[w0:, i, 0]
             held = float(np.max(np.abs(window)))
-            tv = float(np.abs(np.diff(info["f_u"][w0 + 1:])).sum())
-            needed = tv / (info["xi1"] * held + info["xi2"])
+            bound = events_lower_bound(info["f_u"][w0 + 1:], info["xi1"], held, info["xi2"])
             changed = np.count_nonzero(np.diff(window))
+            samples = max(window.shape[0] - 1, 1)
             out["tau_u_steady_pct"][agent] = {
-                "measured": 100.0 * changed / max(window.shape[0] - 1, 1),
-                "needed": 100.0 * needed / max(window.shape[0] - 1, 1)}
+                "measured": 100.0 * changed / samples,
+                "needed": 100.0 * bound["events"] / samples,
+                "naive": 100.0 * bound["naive"] / samples}
     return out
 
 
@@ -253,7 +291,7 @@ def run_starts(controller: str, steps: int, starts: PerturbedStarts, do_nothing:
     t = np.arange(steps + 1) * dt
     f_u = np.zeros(steps + 1)
     for group in spec.groups:
-        if group.model.name == "auv5" and group.disturbance is not None:
+        if group.model.kind == "underactuated_auv" and group.disturbance is not None:
             f_u = np.asarray(group.disturbance.value(t, np))[:, 0]
     info = {"agents": agents, "channels": channels, "dt": dt, "steps": steps, "f_u": f_u,
             "xi1": float(np.asarray(AUV_GAINS.xi1).ravel()[0]),
@@ -350,6 +388,12 @@ def claim_holds(figs: dict[str, dict], name: str) -> bool:
     if name == "auv_rho_rmse_grows_less":
         return all(d["rmse_growth"][a]["rho"] < min(figs[c]["rmse_growth"][a]["rho"]
                                                     for c in COMPARATORS) for a in auv)
+    if name == "control_sd_smaller":
+        below, total = cells_below(figs, "control_sd")
+        return below == total
+    if name == "rmse_lower_normal":
+        below, total = cells_below(figs, "rmse_normal")
+        return below == total
     pct = {c: figs[c]["transmission_pct"] for c in figs}
     cells = [(a, ch) for a, chans in pct["drpsc"].items() for ch in chans]
     if name == "transmissions_at_most_10pct":
@@ -358,6 +402,31 @@ def claim_holds(figs: dict[str, dict], name: str) -> bool:
         return all(pct["drpsc"][a][ch] <= 0.5 * min(pct[c][a][ch] for c in COMPARATORS)
                    for a, ch in cells)
     raise ValueError(f"claim: expected one of {tuple(CLAIMS)}, got {name!r}")
+
+
+def cells_below(figs: dict[str, dict], figure: str, than: tuple = COMPARATORS,
+                vehicles: str = "all", subject: str = "drpsc") -> tuple[int, int]:
+    """(cells where ``subject``'s ``figure`` is below every controller of ``than``, cells).
+
+    A cell is one (agent, axis or channel) of ``figure`` in one start; ``vehicles``: "all",
+    "usv" or "auv".
+    """
+    d = figs[subject][figure]
+    cells = [(a, x) for a in d for x in d[a]
+             if vehicles == "all" or a.startswith("auv") == (vehicles == "auv")]
+    below = sum(d[a][x] < min(figs[c][figure][a][x] for c in than) for a, x in cells)
+    return int(below), len(cells)
+
+
+def claim_status(holds: int, n: int) -> str:
+    """A claim's status from its rate over the starts.
+
+    Reproduced in ≥ 90 % of them, not reproduced in ≤ 10 %, mixed otherwise (the tests'
+    ``NEED`` = 9 of 10).
+    """
+    if holds >= 0.9 * n:
+        return "reproduced"
+    return "not reproduced" if holds <= 0.1 * n else "mixed"
 
 
 def usv_axis_faster(figs: dict[str, dict], agent: str, axis: str) -> bool:
@@ -402,6 +471,15 @@ def summarize(per_controller: dict[str, list[dict]]) -> dict[str, Any]:
     for name, statement in CLAIMS.items():
         result["claims"][name] = {"statement": statement,
                                   **rate([claim_holds(f, name) for f in paired])}
+    # the measured reason of the SD and RMSE claims: per start, the USV cells where FTSMC
+    # (resp. SMC) is below DRPSC, out of the USV cells
+    result["usv_cells_comparator_lower"] = {
+        fig: {c: spread([cells_below(f, fig, than=("drpsc",), vehicles="usv", subject=c)[0]
+                         for f in paired])
+              for c in COMPARATORS}
+        for fig in ("control_sd", "rmse_normal")}
+    result["usv_cells"] = {fig: cells_below(paired[0], fig, vehicles="usv")[1]
+                           for fig in ("control_sd", "rmse_normal")}
     for agent, axes in paired[0]["drpsc"]["convergence_time_s"].items():
         if agent.startswith("auv"):
             continue
@@ -509,16 +587,44 @@ def format_report(result: dict) -> str:
             f"{a} {cell(e)}" for a, e in sp["ptso_error_ratio_at_t_ob"]["drpsc"].items()))
     if "tau_u_steady_pct" in sp:
         lines.append(f"AUV tau_u after {STEADY_FROM_S:.0f} s [% of samples]: transmitted | "
-                     "needed to follow f_u, TV(f_u)/(xi1 max|tau_E| + xi2): " + ", ".join(
-                         f"{c} {cell(e['measured'])} | {cell(e['needed'])}"
+                     "lower bound to cancel f_u, (TV(f_u) - 2 theta P)/(theta + delta) | "
+                     "naive TV(f_u)/theta, theta = xi1 max|tau_E| + xi2: " + ", ".join(
+                         f"{c} {cell(e['measured'])} | {cell(e['needed'])} | "
+                         f"{cell(e['naive'])}"
                          for c in CONTROLLERS
                          for e in sp["tau_u_steady_pct"][c].values()))
-    lines += ["", "Claims (starts in which each holds):"]
+    lines += ["", "Claims (starts in which each holds; status: reproduced >= 9/10, not "
+              "reproduced <= 1/10, else mixed):"]
     for name, c in result["claims"].items():
-        lines.append(f"  {c['holds']:>2}/{c['n']}  {name}: {c['statement']}")
+        lines.append(f"  {c['holds']:>2}/{c['n']}  {claim_status(c['holds'], c['n']):<14}  "
+                     f"{name}: {c['statement']}")
     lines.append("  DRPSC settles before FTSMC and SMC, per USV axis: " + ", ".join(
         f"{a} {x} {r['holds']}/{r['n']}" for a, axes in result["usv_axis_faster"].items()
         for x, r in axes.items()))
+    lower = result.get("usv_cells_comparator_lower")
+    if lower:
+        lines += ["", "Measured reasons (per start, median [min–max]):"]
+        for fig, what in (("control_sd", "control SD"), ("rmse_normal", "RMSE at x1")):
+            total = result["usv_cells"][fig]
+            d, worst = sp[fig]["drpsc"], None
+            for a in d:
+                for x in d[a]:
+                    if a.startswith("auv") or d[a][x]["median"] is None:
+                        continue
+                    other = min(sp[fig][c][a][x]["median"] for c in COMPARATORS)
+                    if other and (worst is None or d[a][x]["median"] / other > worst[0]):
+                        worst = (d[a][x]["median"] / other, a, x)
+            lines.append(f"  {what}: USV cells where the comparator is below DRPSC, of {total}: "
+                         + ", ".join(f"{c.upper()} {cell(lower[fig][c])}" for c in COMPARATORS)
+                         + ("" if worst is None else
+                            f"; largest DRPSC/comparator ratio {worst[0]:.3g} at {worst[1]} "
+                            f"{worst[2]} (DRPSC {cell(d[worst[1]][worst[2]])}, " + ", ".join(
+                                f"{c.upper()} {cell(sp[fig][c][worst[1]][worst[2]])}"
+                                for c in COMPARATORS) + ")"))
+        auv = [a for a in sp["rmse_growth"]["drpsc"] if a.startswith("auv")]
+        for a in auv:
+            lines.append(f"  AUV rho RMSE growth x1 -> x5 [m], {a}: " + ", ".join(
+                f"{c.upper()} {cell(sp['rmse_growth'][c][a]['rho'])}" for c in CONTROLLERS))
     return "\n".join(lines)
 
 
@@ -594,11 +700,14 @@ def disturbance_variation_events(steps: int = 35_000, scale: float = 1.0,
                                  held: dict[str, np.ndarray] | None = None) -> dict[str, Any]:
     """Transmissions needed only to follow the disturbance on each actuated channel.
 
-    Between two events |τ̄ − τ_E| < ξ₁|τ_E| + ξ₂, so a command that cancels a disturbance
-    f(t) needs at least TV(f) / (ξ₁ max|τ_E| + ξ₂) events, TV(f) = Σ_k |f(t_{k+1}) − f(t_k)|
-    the total variation over the run. Returned per group: TV(f) per channel [N, N·m] and
-    that number of events as % of ``steps``, for ``held`` = typical |τ_E| per channel
-    (default 0, i.e. the threshold ξ₂ alone is the largest possible bound).
+    Between two events |τ̄ − τ_E| < ξ₁|τ_E| + ξ₂ ≤ θ = ξ₁ max|τ_E| + ξ₂, so a command that
+    cancels a disturbance f(t) needs at least (TV(f) − 2θP)/(θ + δ) events
+    (:func:`events_lower_bound`; TV(f) = Σ_k |f(t_{k+1}) − f(t_k)| over the run, P its
+    monotone pieces, δ its largest one-sample change). Returned per group and channel:
+    ``total_variation`` [N, N·m], ``lower_bound_pct`` (that bound as % of ``steps``),
+    ``events_pct`` (the naive TV(f)/θ as % of ``steps``, an estimate, not a bound),
+    ``turning_points`` and ``max_step_change``, for ``held`` = max |τ_E| per channel (default
+    0: θ = ξ₂).
     """
     import auv_marl.baselines.drpsc  # noqa: F401
     from auv_marl.baselines.drpsc.params import AUV_GAINS, USV_GAINS
@@ -607,16 +716,151 @@ def disturbance_variation_events(steps: int = 35_000, scale: float = 1.0,
     t = np.arange(steps + 1) * env.spec_core.dt
     out: dict[str, Any] = {}
     for group in env.spec_core.groups:
-        auv = group.model.name == "auv5"
+        auv = group.model.kind == "underactuated_auv"
         f = np.asarray(group.disturbance.value(t, np))[:, [0, 3, 4] if auv else [0, 1, 2]]
-        tv = np.abs(np.diff(f, axis=0)).sum(axis=0)
         g = AUV_GAINS if auv else USV_GAINS
         mag = np.zeros(3) if held is None else np.asarray(held[group.model.name], float)
-        events = tv / (g.xi1 * mag + g.xi2)
-        out[group.model.name] = {"channels": list(group.model.input_names),
-                                 "total_variation": tv.tolist(),
-                                 "events_pct": (100.0 * events / steps).tolist()}
+        xi1 = np.broadcast_to(np.asarray(g.xi1, float), (3,))
+        xi2 = np.broadcast_to(np.asarray(g.xi2, float), (3,))
+        bounds = [events_lower_bound(f[:, j], xi1[j], mag[j], xi2[j]) for j in range(3)]
+        out[group.model.name] = {
+            "channels": list(group.model.input_names),
+            "total_variation": [b["total_variation"] for b in bounds],
+            "events_pct": [100.0 * b["naive"] / steps for b in bounds],
+            "lower_bound_pct": [100.0 * b["events"] / steps for b in bounds],
+            "turning_points": [b["turning_points"] for b in bounds],
+            "max_step_change": [b["max_step_change"] for b in bounds]}
     return out
+
+
+SURGE_UPSILONS = (0.1, 0.3, 0.5, 1.0, 2.0)
+"""Υ on the AUV's surge channel only (§5.1: Υ = 0.1 on every channel) for the sweep."""
+PAPER_AUV_POINT = (7.00, 0.2255)
+"""[DRPSC]'s AUV: τ_u transmissions [% of samples] (Table 5: 2,449 events) and ρ RMSE [m]
+(Table 4), the point the surge sweep is plotted against."""
+
+
+def surge_team(spec: Any, upsilon_u: float):
+    """DRPSC's ``TeamController`` with Υ = ``upsilon_u`` on the AUV's surge channel only.
+
+    The AUV's reaching law (eq. 45) gets Υ = (Υ_u, Υ, Υ) per LOS channel (ρ, θ_L, φ_L, which
+    the decoupled map assigns to τ_u, τ_q, τ_r); every other gain, the USVs and the
+    triggers stay at §5.1. The PTADS (eq. 38) is left as it is: it only acts while the
+    command saturates (χ_c decays to 0 once Δτ = 0), so it does not reject f_u.
+    """
+    from auv_marl.baselines.drpsc.controller import make_law
+
+    team = team_for(spec, "drpsc")
+    for grp in team.groups:
+        if grp.auv:
+            upsilon = np.array([upsilon_u, grp.gains.upsilon, grp.gains.upsilon], float)
+            grp.gains = dataclasses.replace(grp.gains, upsilon=upsilon)
+            grp.law = make_law("drpsc", grp.gains, coupled=False, eta=0.05)
+    return team
+
+
+def surge_rejection_sweep(upsilons: tuple = SURGE_UPSILONS, steps: int = FULL_STEPS,
+                          starts: PerturbedStarts | None = None,
+                          plots_dir: str | None = None) -> dict[str, Any]:
+    """AUV τ_u transmissions against ρ RMSE as the surge disturbance rejection is lowered.
+
+    For each Υ_u of ``upsilons`` (:func:`surge_team`) DRPSC runs from every start of
+    ``starts`` (default 5 starts from seed 0) at the paper's disturbance (×1) for ``steps``
+    samples. Per Υ_u: ``tau_u_pct`` (AUV τ_u transmissions, % of samples), ``rho_rmse``
+    (whole-run ρ RMSE [m]), ``rho_rmse_after_20s`` and ``rho_max_after_20s`` [m], each a
+    ``spread`` over the starts, and ``bound_pct``: the closed-form events a command
+    cancelling f_u would need after 20 s (:func:`events_lower_bound`, this run's max|τ_E|).
+    With ``plots_dir`` it writes ``drpsc_surge_sweep.png`` (τ_u % against ρ RMSE, the
+    medians with their ranges, and ``PAPER_AUV_POINT``).
+    """
+    from auv_marl.baselines.drpsc.fast_loop import Start, simulate_batch
+    from auv_marl.baselines.drpsc.params import AUV_GAINS
+
+    starts = starts or PerturbedStarts(n=5)
+    env = make_scenario_env(1.0, steps, jitter=starts.jitter)
+    spec = env.spec_core
+    auv = next(g for g in spec.groups if g.model.kind == "underactuated_auv")
+    dt = spec.dt
+    t = np.arange(steps + 1) * dt
+    f_u = np.asarray(auv.disturbance.value(t, np))[:, 0]
+    w0 = int(round(STEADY_FROM_S / dt))
+    xi1 = float(np.asarray(AUV_GAINS.xi1).ravel()[0])
+    xi2 = float(np.asarray(AUV_GAINS.xi2).ravel()[0])
+    rows = []
+    for ups in upsilons:
+        team = surge_team(spec, ups)
+        grp = next(g for g in team.groups if g.auv)
+        batch = [Start(env, s, 1.0, 1.0) for s in starts.seeds]
+        (_, ctrl), trace = simulate_batch(team, batch, steps,
+                                          vectorize=starts.n * steps >= VMAP_FROM)
+        i = grp.spec.start
+        k = team.groups.index(grp)
+        count = np.asarray(ctrl.trigger[k].count)[:, i - grp.spec.start, 0]
+        rho = np.asarray(trace.errors)[:, :, i, 0]
+        held = np.abs(np.asarray(trace.commands)[:, w0:, i, 0]).max(axis=1)
+        bound = [100.0 * events_lower_bound(f_u[w0 + 1:], xi1, h, xi2)["events"]
+                 / max(steps - w0 - 1, 1) for h in held]
+        rows.append({
+            "upsilon_u": float(ups),
+            "tau_u_pct": spread(100.0 * count / steps),
+            "rho_rmse": spread(np.sqrt(np.mean(rho ** 2, axis=1))),
+            "rho_rmse_after_20s": spread(np.sqrt(np.mean(rho[:, w0:] ** 2, axis=1))),
+            "rho_max_after_20s": spread(np.abs(rho[:, w0:]).max(axis=1)),
+            "bound_pct": spread(bound)})
+    out = {"steps": steps, "dt": dt, "starts": {"n": starts.n, "jitter": starts.jitter,
+                                               "seeds": list(starts.seeds)},
+           "paper": {"tau_u_pct": PAPER_AUV_POINT[0], "rho_rmse": PAPER_AUV_POINT[1]},
+           "rows": rows}
+    if plots_dir:
+        _plot_surge_sweep(out, plots_dir)
+    return out
+
+
+def _plot_surge_sweep(sweep: dict, plots_dir: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    os.makedirs(plots_dir, exist_ok=True)
+    fig, ax = plt.subplots(figsize=(6, 4))
+    x = [r["rho_rmse"]["median"] for r in sweep["rows"]]
+    y = [r["tau_u_pct"]["median"] for r in sweep["rows"]]
+    xerr = [[m - r["rho_rmse"]["min"] for m, r in zip(x, sweep["rows"])],
+            [r["rho_rmse"]["max"] - m for m, r in zip(x, sweep["rows"])]]
+    yerr = [[m - r["tau_u_pct"]["min"] for m, r in zip(y, sweep["rows"])],
+            [r["tau_u_pct"]["max"] - m for m, r in zip(y, sweep["rows"])]]
+    ax.errorbar(x, y, xerr=xerr, yerr=yerr, fmt="o-", label="DRPSC, Υ on surge only")
+    for j, (xi, yi, r) in enumerate(zip(x, y, sweep["rows"])):
+        ax.annotate(f"Υ_u = {r['upsilon_u']:g}", (xi, yi), textcoords="axes fraction",
+                    xytext=(0.3, 0.7 - 0.08 * j), fontsize=8,
+                    arrowprops={"arrowstyle": "-", "lw": 0.5, "color": "0.5"})
+    ax.plot([sweep["paper"]["rho_rmse"]], [sweep["paper"]["tau_u_pct"]], "r*", ms=12,
+            label="[DRPSC] Tables 4-5")
+    ax.set_xlabel("AUV ρ RMSE, whole run [m]")
+    ax.set_ylabel("AUV τ_u transmissions [% of samples]")
+    ax.grid(True, alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(os.path.join(plots_dir, "drpsc_surge_sweep.png"), dpi=110)
+    plt.close(fig)
+
+
+def format_surge_sweep(sweep: dict) -> str:
+    """The sweep as a text table (median [min–max] over the starts)."""
+    st = sweep["starts"]
+    lines = [f"AUV surge disturbance rejection sweep: DRPSC, Υ on the surge channel only, "
+             f"{sweep['steps']} samples, {st['n']} starts (seeds {st['seeds']}); paper: "
+             f"tau_u {sweep['paper']['tau_u_pct']:g} %, rho RMSE {sweep['paper']['rho_rmse']} m",
+             f"{'Y_u':>5}{'tau_u [%]':>24}{'rho RMSE [m]':>28}{'rho RMSE t>20s [m]':>30}"
+             f"{'max rho t>20s [m]':>30}{'bound t>20s [%]':>24}"]
+    for r in sweep["rows"]:
+        lines.append(f"{r['upsilon_u']:>5g}{format_spread(r['tau_u_pct']):>24}"
+                     f"{format_spread(r['rho_rmse'], '.4f'):>28}"
+                     f"{format_spread(r['rho_rmse_after_20s'], '.4f'):>30}"
+                     f"{format_spread(r['rho_max_after_20s'], '.4f'):>30}"
+                     f"{format_spread(r['bound_pct']):>24}")
+    return "\n".join(lines)
 
 
 def _main() -> None:
@@ -631,7 +875,15 @@ def _main() -> None:
                         help="ξ₁ = ξ₂ = 0; print per-sample change / §5.1 threshold")
     parser.add_argument("--pitch-yaw", action="store_true",
                         help="AUV disturbance also on q and r (literal f_ƛ,A of §5.1)")
+    parser.add_argument("--surge-sweep", action="store_true",
+                        help="the AUV surge rejection sweep (Υ on u only) instead")
+    parser.add_argument("--starts", type=int, default=5, help="starts of the surge sweep")
+    parser.add_argument("--plots", help="folder for the surge sweep's plot")
     args = parser.parse_args()
+    if args.surge_sweep:
+        print(format_surge_sweep(surge_rejection_sweep(
+            steps=args.steps, starts=PerturbedStarts(n=args.starts), plots_dir=args.plots)))
+        return
     gains = {"upsilon": args.upsilon} if args.upsilon is not None else None
     print(f"{args.steps} samples, disturbance x{args.scale}"
           f"{' (AUV also on q, r)' if args.pitch_yaw else ''}, gains {gains or 'of §5.1'}; "

@@ -15,7 +15,9 @@ and its literal-§5.1 variant) one episode is run from every perturbed start of 
 - ``path_length`` (sum over followers, m) and ``path_length_per_agent``,
 - ``formation_rmse`` — RMS formation error over t ≥ ``SETTLE_S`` (after convergence; ``None``
   on runs shorter than that),
-- ``convergence_time_s`` (env metric: error < 0.5 m for good; ``None``: never),
+- ``convergence_time_s`` (env metric: error < 0.5 m for good; ``None``: never) and
+  ``settling_<b>m_s`` for the tighter bands ``SETTLING_BANDS_M`` (the same definition: first
+  time after which every follower's error stays below b; the paper prints no threshold),
   ``min_obstacle_clearance``, ``min_inter_vehicle_distance`` (leader included), ``collisions``
   (agent-steps),
 - ``speed_violations`` — agent-steps whose applied input exceeds the paper's bounds
@@ -57,9 +59,25 @@ PAPER_BOUNDS = np.array([2.0, 2.0, 2.0, 1.0])
 SOLVE_RATIO = 4.0  # the paper's claim: EMPC solves far fewer OCPs (here: ≥ 4× fewer)
 RMSE_RATIO = 1.1  # EMPC's formation RMSE after settling within 10 % of MPC's
 SAFE_DISTANCE = 1.0  # R_o of both scenarios (``baseline.safe_distance``)
+SETTLING_BANDS_M = (0.2, 0.1, 0.05)  # besides the env's 0.5 m (``convergence_time_s``)
+ABOUT_4_S = (3.5, 4.5)  # "about 4 s" ([EMPC] §5.1, Fig. 7b) read as 4 ± 0.5 s
+
+# The paper's figures ([EMPC] §5.1, §5.2), printed next to ours: whole-simulation durations
+# (MATLAB; A: MPC 156.58 s, EMPC 34.69 s; B: MPC 156.58 s, EMPC 45.32 s), MPC's time to follow
+# the desired trajectory in A (Fig. 7b, "about 4 s"); the path and B-convergence claims are
+# qualitative (Fig. 12, 19; "the formation convergence rate is faster" with EMPC).
+PAPER = {
+    "A": {"mpc_run_s": 156.58, "empc_run_s": 34.69, "mpc_convergence_s": 4.0,
+          "path": "EMPC shorter than MPC (Fig. 12; lengths not printed)",
+          "convergence": "MPC about 4 s (Fig. 7b; EMPC faster, no figure)"},
+    "B": {"mpc_run_s": 156.58, "empc_run_s": 45.32, "mpc_convergence_s": None,
+          "path": "EMPC shorter than MPC (Fig. 19; lengths not printed)",
+          "convergence": "EMPC converges faster than MPC (no figure)"},
+}
 
 # Figures reported with their spread: (figure, metric key or None for derived, policies).
-FIGURES = ("ocp_solves", "formation_rmse", "convergence_time_s", "min_obstacle_clearance",
+FIGURES = ("ocp_solves", "formation_rmse", "convergence_time_s",
+           *(f"settling_{b:g}m_s" for b in SETTLING_BANDS_M), "min_obstacle_clearance",
            "min_inter_vehicle_distance", "collisions", "path_length", "speed_violations",
            "wall_time_s", "policy_wall_time_s", "env_wall_time_s")
 CLAIMS = {
@@ -69,11 +87,36 @@ CLAIMS = {
     "empc_rmse_within_10pct_of_mpc": "EMPC formation RMSE after settling ≤ 1.1 × MPC's",
     "empc_reaches_target": "EMPC: every follower ends within 1 m of its slot",
     "empc_within_speed_bounds": "EMPC: 0 speed violations",
-    "empc_path_shorter_than_mpc": "paper: EMPC's path shorter than MPC's (not reproduced)",
+    "empc_path_shorter_than_mpc": "paper: EMPC's path shorter than MPC's",
+    "mpc_converges_in_about_4s": "paper (A): MPC converges in about 4 s (0.5 m settling "
+                                 "time in [3.5, 4.5] s)",
+    "empc_converges_faster_in_b": "paper (B): EMPC converges faster than MPC (0.5 m settling "
+                                  "time, paired per start)",
     "backstepping_violates_bounds": "unsaturated backstepping exceeds the speed bounds",
     "literal_saturation_misses_target": "backstepping, §5.1's saturation read literally, "
                                         "misses the target",
 }
+PAPER_CLAIMS = ("empc_path_shorter_than_mpc", "mpc_converges_in_about_4s",
+                "empc_converges_faster_in_b")
+"""Claims of the paper itself: printed with a status (reproduced / not / mixed) per scenario."""
+SCENARIO_CLAIMS = {"mpc_converges_in_about_4s": "A", "empc_converges_faster_in_b": "B"}
+"""Claims the paper makes for one scenario only."""
+
+
+def settling_time(errors: np.ndarray, times: np.ndarray, band: float) -> float | None:
+    """First time after which every follower's error stays below ``band``.
+
+    The env metric's definition (``envs.metrics``): the sample after the last one at or above
+    ``band``; 0.0 if none is; ``None`` if the last sample is (never settled).  ``errors``:
+    (steps, n) after each step, ``times``: (steps,) their times.
+    """
+    above = np.flatnonzero(np.asarray(errors).max(axis=1) >= band)
+    if above.size == 0:
+        return 0.0
+    last = int(above[-1])
+    if last == len(times) - 1:
+        return None
+    return float(times[last + 1])
 
 
 def _episode(scenario: str, policy_name: str, seed: int, steps: int | None,
@@ -131,6 +174,7 @@ def _episode(scenario: str, policy_name: str, seed: int, steps: int | None,
         "path_length_per_agent": metrics["path_length"],
         "formation_rmse": float(np.sqrt(np.mean(late**2))) if late.size else None,
         "convergence_time_s": metrics["convergence_time_s"],
+        **{f"settling_{b:g}m_s": settling_time(errors, t, b) for b in SETTLING_BANDS_M},
         "min_obstacle_clearance": metrics["min_clearance"],
         "min_inter_vehicle_distance": metrics["min_inter_vehicle_distance"],
         "collisions": metrics["collisions"],
@@ -149,12 +193,15 @@ def _total(solves: dict) -> int:
     return int(sum(solves.values()))
 
 
-def claim_holds(runs: dict[str, dict], safe: float = SAFE_DISTANCE) -> dict[str, bool]:
+def claim_holds(runs: dict[str, dict], safe: float = SAFE_DISTANCE,
+                scenario: str | None = None) -> dict[str, bool]:
     """Each claim of ``CLAIMS`` on one start's runs (``runs[policy]``, one scenario).
 
-    A claim needing a policy that was not run is left out.  The solve-count claim needs EMPC
-    to have actually flown the formation (``empc_reaches_target`` is part of it), so a
-    policy that solves nothing and does nothing fails it.
+    A claim needing a policy that was not run is left out, and so is a claim of
+    ``SCENARIO_CLAIMS`` when ``scenario`` names another one (``None``: every claim).  The
+    solve-count claim needs EMPC to have actually flown the formation
+    (``empc_reaches_target`` is part of it), so a policy that solves nothing and does nothing
+    fails it.  A convergence claim fails where a run never settled.
     """
     out: dict[str, bool] = {}
     e, m = runs.get("empc"), runs.get("mpc")
@@ -172,11 +219,20 @@ def claim_holds(runs: dict[str, dict], safe: float = SAFE_DISTANCE) -> dict[str,
             out["empc_rmse_within_10pct_of_mpc"] = (e["formation_rmse"]
                                                     <= RMSE_RATIO * m["formation_rmse"])
         out["empc_path_shorter_than_mpc"] = e["path_length"] < m["path_length"]
+        e_conv, m_conv = e["convergence_time_s"], m["convergence_time_s"]
+        out["empc_converges_faster_in_b"] = (e_conv is not None and m_conv is not None
+                                             and e_conv < m_conv)
+    if m is not None:
+        conv = m["convergence_time_s"]
+        out["mpc_converges_in_about_4s"] = (conv is not None
+                                            and ABOUT_4_S[0] <= conv <= ABOUT_4_S[1])
     if "backstepping" in runs:
         out["backstepping_violates_bounds"] = runs["backstepping"]["speed_violations"] > 0
     if "backstepping_saturated_literal" in runs:
         out["literal_saturation_misses_target"] = \
             not runs["backstepping_saturated_literal"]["reached_target"]
+    if scenario is not None:
+        out = {k: v for k, v in out.items() if SCENARIO_CLAIMS.get(k, scenario) == scenario}
     return out
 
 
@@ -228,7 +284,8 @@ def reproduce(quick: bool = False, plots_dir: str | None = None, seed: int = 0,
                                for name, runs in per_start.items()}
         holds: dict[str, list[bool]] = {}
         for i in range(starts.n):
-            for claim, ok in claim_holds({n: r[i] for n, r in per_start.items()}).items():
+            for claim, ok in claim_holds({n: r[i] for n, r in per_start.items()},
+                                         scenario=label).items():
                 holds.setdefault(claim, []).append(ok)
         for claim, oks in holds.items():
             result["rates"].setdefault(claim, {})[label] = rate(oks)
@@ -438,18 +495,55 @@ def _plots(series: dict, plots_dir: str) -> None:
 
 
 _ROWS = (("OCP solves (sum)", "ocp_solves", ".4g"), ("path m", "path_length", ".5g"),
-         ("RMSE m (t >= 8 s)", "formation_rmse", ".3f"), ("conv s", "convergence_time_s", ".3g"),
+         ("RMSE m (t >= 8 s)", "formation_rmse", ".3f"),
+         ("conv s (0.5 m)", "convergence_time_s", ".3g"),
+         *((f"settle s ({b:g} m)", f"settling_{b:g}m_s", ".3g") for b in SETTLING_BANDS_M),
          ("min obstacle m", "min_obstacle_clearance", ".4f"),
          ("min vehicle m", "min_inter_vehicle_distance", ".3f"),
          ("collisions", "collisions", ".3g"), ("speed violations", "speed_violations", ".3g"),
          ("wall s", "wall_time_s", ".3g"), ("policy s", "policy_wall_time_s", ".3g"))
 
 
+def claim_status(holds: int, n: int) -> str:
+    """A paper claim's status from its rate.
+
+    Reproduced in ≥ 90 % of the starts, not reproduced in ≤ 10 %, mixed otherwise.
+    """
+    if holds >= 0.9 * n:
+        return "reproduced"
+    return "not reproduced" if holds <= 0.1 * n else "mixed"
+
+
+def _paper_lines(result: dict, label: str) -> list[str]:
+    """The paper's figures for scenario ``label`` ([EMPC] §5.1/§5.2) next to ours."""
+    paper, sp = PAPER[label], result["spread"]
+
+    def ours(policy: str) -> str:
+        bands = [("0.5", "convergence_time_s"),
+                 *((f"{b:g}", f"settling_{b:g}m_s") for b in SETTLING_BANDS_M)]
+        return ", ".join(f"{b} m {format_spread(sp[key][f'{label}/{policy}'])}"
+                         for b, key in bands)
+
+    ratio = paper["mpc_run_s"] / paper["empc_run_s"]
+    return [
+        f"paper vs ours ([EMPC] {'§5.1' if label == 'A' else '§5.2'}):",
+        f"  MPC/EMPC whole-run time: paper {ratio:.2f}x ({paper['mpc_run_s']:g} s / "
+        f"{paper['empc_run_s']:g} s, MATLAB); ours wall "
+        f"{format_spread(sp['mpc_over_empc_wall_time'][label])}x, policy "
+        f"{format_spread(sp['mpc_over_empc_policy_time'][label])}x",
+        f"  convergence: paper {paper['convergence']}; ours settling time [s] MPC "
+        f"{ours('mpc')}; EMPC {ours('empc')}",
+        f"  path: paper {paper['path']}; ours EMPC vs MPC "
+        f"{format_spread(sp['empc_path_excess_over_mpc_pct'][label], '+.2f')} %",
+    ]
+
+
 def format_report(result: dict) -> str:
     """The report: per scenario each figure as median [min–max] (columns: policies), then rates.
 
-    Below the figures: the MPC/EMPC ratios per scenario, every claim's rate (starts in which
-    it holds), and the random-field section.
+    Below the figures: the MPC/EMPC ratios per scenario and the paper's figures next to ours
+    (``PAPER``), every claim's rate (starts in which it holds; the paper's own claims with a
+    status, ``claim_status``), and the random-field section.
     """
     n = result["starts"]["n"]
     lines = [f"{n} perturbed starts (seeds {result['starts']['seeds'][0]}–"
@@ -473,12 +567,15 @@ def format_report(result: dict) -> str:
             f"{format_spread(sp['mpc_over_empc_policy_time'][label])}x (machine-dependent); "
             f"EMPC path vs MPC "
             f"{format_spread(sp['empc_path_excess_over_mpc_pct'][label], '+.2f')} %")
+        lines += _paper_lines(result, label)
         lines.append("")
-    lines.append("Claims (starts in which the claim holds):")
+    lines.append("Claims (starts in which the claim holds; the paper's claims with a status):")
     for claim, text in CLAIMS.items():
         per_label = result["rates"].get(claim, {})
-        cells = (", ".join(f"{lb} {r['holds']}/{r['n']}" for lb, r in per_label.items())
-                 or "not measured (runs too short)")
+        cells = (", ".join(
+            f"{lb} {r['holds']}/{r['n']}"
+            + (f" ({claim_status(r['holds'], r['n'])})" if claim in PAPER_CLAIMS else "")
+            for lb, r in per_label.items()) or "not measured (runs too short)")
         lines.append(f"  {text}: {cells}")
     fields = result.get("random_fields")
     if fields:

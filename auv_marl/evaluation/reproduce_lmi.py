@@ -20,9 +20,9 @@ max_j z_j of Definition 2 / Corollary 1 (the initial consensus errors). Runs:
 Every run also reports max_i e_i(t)/e_i(0) at the report times (``relative_error_at``; the
 headline's value at 500 s is ``relative_error_500s``). ``slowest_modes`` gives the modal
 reason why 1 % takes about 870 s with the paper's gains. Then the certificates: the printed
-α₁ = 0.136 (with the proof that no gains reach it), the paper's sign reading that does
-reproduce α₂ ≈ 2 (a growth bound), α₁ = 0.002 (α₂, Corollary 1 bound on h_i), the largest
-certified rate, and the rejected 50× configuration.
+α₁ = 0.136 (with the proof that no gains reach it), the flipped-sign reading (a growth
+bound; that it explains the printed α₁ and α₂ is a conjecture), α₁ = 0.002 (α₂,
+Corollary 1 bound on h_i), the largest certified rate, and the rejected 50× configuration.
 
 Every closed-loop run is repeated from each of the perturbed starts
 (``evaluation.spread.PerturbedStarts``: episode seeds, initial positions jittered, which also
@@ -316,10 +316,11 @@ def median_or_none(values: list[float | None]) -> float | None:
 def claims(per_start: dict[str, list[dict]]) -> dict[str, dict]:
     """Claim rates over the starts (``spread.rate``), each evaluated per start.
 
-    * ``paper_ff_1pct``: with the leader feed-forward every follower's error stays below 1 %
-      of its initial value from some t ≤ 1000 s on; ``paper_ff_rel500_below_10pct``: at
-      500 s the residual max_i e_i(500)/e_i(0) is below 10 % (the paper's "≈ 500 s" read as
-      a visual level);
+    * ``paper_ff_rel500_below_10pct`` (the headline): with the leader feed-forward, at 500 s
+      the residual max_i e_i(500)/e_i(0) is below 10 % (the paper's "≈ 500 s" read as a
+      visual tolerance on its ±100 m plots); ``paper_ff_1pct``: every follower's error stays
+      below 1 % of its initial value from some t ≤ 1000 s on (our stricter criterion, not
+      the paper's);
     * ``paper_never_1pct``: eq. (18) as printed (no leader input) never reaches 1 %;
       ``feedforward_lowers_final_error``: paired per start, paper_ff ends below paper;
     * ``no_input_outside_U``: no command of any run leaves U;
@@ -334,9 +335,9 @@ def claims(per_start: dict[str, list[dict]]) -> dict[str, dict]:
 
     n = len(next(iter(per_start.values())))
     out = {
-        "paper_ff_1pct": each("paper_ff", lambda r: r["converged_time_s"] is not None),
         "paper_ff_rel500_below_10pct": each(
             "paper_ff", lambda r: r["relative_error_at"].get("500", np.inf) < 0.10),
+        "paper_ff_1pct": each("paper_ff", lambda r: r["converged_time_s"] is not None),
         "paper_never_1pct": each("paper", lambda r: r["converged_time_s"] is None),
         "feedforward_lowers_final_error": rate([
             per_start["paper_ff"][i]["final_error"] < per_start["paper"][i]["final_error"]
@@ -471,6 +472,21 @@ def format_report(result: dict) -> str:
             lines.append("  ".join(c.ljust(w) for c, w in zip(r, widths)).rstrip())
         lines.append("")
 
+    rel500 = table["relative_error_500s"].get("paper_ff")
+    visual = result["claims"].get("paper_ff_rel500_below_10pct")
+    if rel500 is not None and rel500["median"] is not None and visual is not None:
+        conv5 = table["converged_5pct_time_s"]["paper_ff"]
+        conv1 = table["converged_time_s"]["paper_ff"]
+        lines += [
+            "headline ([LMI] §5, Fig. 6-7: errors 'approach zero after 500 s', a visual "
+            "statement, no threshold printed), read as a visual tolerance:",
+            f"  paper_ff leaves {cell(rel500, '.2f', 100.0)} % of its initial error at 500 s "
+            f"(below 10 % in {visual['holds']} of {visual['n']} starts); 5 % is reached at "
+            f"{cell(conv5, '.1f', none='never')} s, 1 % (our criterion, stricter than the "
+            f"paper's) at {cell(conv1, '.1f', none='never')} s",
+            "  max z (table below): the paper's max_j z_j = 43.07 is improbable from the "
+            "printed initial ranges, not unreachable (docs/baselines/lmi_consensus.md)", ""]
+
     block("consensus error max_i ||zeta_i|| [m]", [
         (f"e({t:g}s)", lambda k, t=t: cell(table["error_at"][k][f"{t:g}"], ".3f"))
         for t in REPORT_TIMES] + [("final", lambda k: cell(table["final_error"][k], ".3f"))])
@@ -511,7 +527,8 @@ def format_report(result: dict) -> str:
         f"any (k_p, k_v) grid {c['best_rate_any_gains']:.5f} at k_p = "
         f"{c['best_rate_gains'][0]:.3g}, k_v = {c['best_rate_gains'][1]:.3g}",
         f"  sign reading V(k+1) <= e^(+2 alpha1) V(k) (growth bound, not stability): feasible "
-        f"{c['growth_reading_feasible']}, alpha2 = {c['growth_reading_alpha2']}",
+        f"{c['growth_reading_feasible']}, alpha2 = {c['growth_reading_alpha2']} (conjecture, "
+        f"not shown: that the printed alpha1 = 0.136, alpha2 = 2 come from this sign flip)",
         f"certificate, alpha1 = {c['alpha1']}: feasible {c['lmi_feasible']}, alpha2 = "
         f"{c['alpha2']}, solve {c['solve_time_s']:.2f} s; largest certified alpha1 = "
         f"{c['max_certified_alpha1']:.5f}",

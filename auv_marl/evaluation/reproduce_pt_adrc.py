@@ -16,15 +16,17 @@ Per run it measures (evaluation only reads the true plant):
   t ≥ T_p (T_p = √2 T_c = 6√2 s);
 - ``max_abs_tau``, ``saturated_fraction`` (agent-steps with a component at ±200; also before
   and after T_p), ``tau_std_after_tp`` (largest standard deviation of an input component
-  after T_p: Fig. 9's "inputs constant after T_p");
+  after T_p: Fig. 9's "inputs constant after T_p") and ``tau_std_after_tp_fraction`` (the
+  same, each component's std divided by its limit; claim :func:`inputs_constant`);
 - ``eso_error_at_tp``: max_i ‖F̂_i − F_i‖ at T_p, F_i = ν̄̇ − M̄⁻¹τ̄ computed from the true
   plant (and ``eso_error_peak``, its maximum over the run, for scale);
 - ``constraint_violations``: agent-steps with x_{i,1} outside the time-varying bounds.
 
 :func:`reproduce` reports each figure as median [min–max] over the starts and each claim
 (:func:`settles_within`, :func:`error_below_after_tp`, :func:`constraints_kept`,
-:func:`eso_converged`, the paired RMSE comparison, the sweep's T_p < 2 T_c) as the number of
-starts in which it holds.
+:func:`eso_converged`, :func:`inputs_constant`, the paired RMSE comparison, the sweep's
+T_p < 2 T_c) as the number of starts in which it holds; the report prints Fig. 9's claim
+with a status (:func:`claim_status`).
 """
 
 from __future__ import annotations
@@ -178,6 +180,8 @@ def summarize(trace: dict[str, Any], t_p: float) -> dict[str, Any]:
         "saturated_fraction_before_tp": float(np.mean(saturated[~after])) if (~after).any()
         else None,
         "tau_std_after_tp": float(np.max(np.std(tau[after], axis=0))) if after.sum() > 1 else None,
+        "tau_std_after_tp_fraction": float(np.max(np.std(tau[after], axis=0) / limit))
+        if after.sum() > 1 else None,
         "eso_error_at_tp": eso_tp if math.isfinite(eso_tp) else None,
         "eso_error_peak": float(measured.max()) if measured.size else None,
         "constraint_violations": int(np.sum(trace["violations"])),
@@ -189,6 +193,9 @@ def summarize(trace: dict[str, Any], t_p: float) -> dict[str, Any]:
 
 # ---------------------------------------------------------------- claims (one start each)
 ESO_CONVERGED_FRACTION = 0.05  # F̃(T_p) below 5 % of its peak over the run (Fig. 10, Remark 5)
+# Fig. 9 ("the outputs of all actuators remain constant after T_p") is a visual statement on
+# ±200 axes; read as: every input component's std after T_p below 5 % of its limit (10 N).
+INPUT_CONSTANT_FRACTION = 0.05
 
 
 def settles_within(summary: dict[str, Any], bound: float) -> bool:
@@ -217,9 +224,27 @@ def eso_converged(summary: dict[str, Any]) -> bool:
     return at_tp is not None and peak is not None and at_tp < ESO_CONVERGED_FRACTION * peak
 
 
+def inputs_constant(summary: dict[str, Any]) -> bool:
+    """Fig. 9: every input component's std after T_p < ``INPUT_CONSTANT_FRACTION`` of its limit."""
+    fraction = summary["tau_std_after_tp_fraction"]
+    return (fraction is not None and fraction < INPUT_CONSTANT_FRACTION
+            and not summary["numerical_failure"])
+
+
+def claim_status(holds: int, n: int) -> str:
+    """A paper claim's status from its rate over the starts.
+
+    Reproduced in ≥ ``CLAIM_FRACTION`` of them, not reproduced in ≤ 1 − ``CLAIM_FRACTION``,
+    mixed otherwise.
+    """
+    if holds >= CLAIM_FRACTION * n:
+        return "reproduced"
+    return "not reproduced" if holds <= (1.0 - CLAIM_FRACTION) * n else "mixed"
+
+
 HEADLINE_FIGURES = ("settling_time_s", "rmse_after_tp", "max_error_after_tp", "eso_error_at_tp",
                     "max_abs_tau", "saturated_fraction", "saturated_fraction_after_tp",
-                    "tau_std_after_tp", "constraint_violations")
+                    "tau_std_after_tp", "tau_std_after_tp_fraction", "constraint_violations")
 
 
 def _starts(starts: Any, quick: bool, seed: int) -> Any:
@@ -286,7 +311,8 @@ def reproduce(quick: bool = False, plots_dir: str | None = None, seed: int = 0,
         result[key] = {name: result["controllers"][name][key] for name in CONTROLLERS}
     claims = {"settles_within_T_p": lambda r: settles_within(r, t_p),
               "error_below_threshold_after_T_p": error_below_after_tp,
-              "constraints_kept": constraints_kept, "eso_converged_at_T_p": eso_converged}
+              "constraints_kept": constraints_kept, "eso_converged_at_T_p": eso_converged,
+              "inputs_constant_after_T_p": inputs_constant}
     for claim, test in claims.items():
         result["rates"][claim] = {name: rate([test(r) for r in per[name]]) for name in CONTROLLERS}
     for other in ("adrc", "fixed_time"):
@@ -378,6 +404,7 @@ def format_report(result: dict) -> str:
                ("saturated_fraction", "saturated fraction"),
                ("saturated_fraction_after_tp", "saturated fraction after T_p"),
                ("tau_std_after_tp", "tau std after T_p (max comp.)"),
+               ("tau_std_after_tp_fraction", "tau std after T_p / limit"),
                ("constraint_violations", "constraint violations"))
     names = [n for n in CONTROLLERS if n in result["controllers"]]
     lines.append(f"{'figure':<31}" + "".join(f"  {n:>29}" for n in names))
@@ -390,6 +417,18 @@ def format_report(result: dict) -> str:
             continue
         cells = ", ".join(f"{n} {r['holds']}/{r['n']}" for n, r in per.items())
         lines.append(f"  {claim:<34} {cells}")
+    constant = result["rates"].get("inputs_constant_after_T_p", {}).get("pt_adrc")
+    if constant is not None:
+        std = result["spread"]["tau_std_after_tp"]["pt_adrc"]
+        frac = result["spread"]["tau_std_after_tp_fraction"]["pt_adrc"]
+        pct = ("n/a" if frac["median"] is None else
+               f"{100 * frac['median']:.3g} [{100 * frac['min']:.3g}–{100 * frac['max']:.3g}] %")
+        lines += ["", "Paper claim, Fig. 9: 'the outputs of all actuators remain constant after "
+                  "T_p' (read: every input's std after T_p < "
+                  f"{100 * INPUT_CONSTANT_FRACTION:g} % of its limit)",
+                  f"  pt_adrc: largest input std after T_p {format_spread(std, '.3g')} "
+                  f"= {pct} of the limit; holds in {constant['holds']}/{constant['n']} starts: "
+                  f"{claim_status(constant['holds'], constant['n'])}"]
     for key, title in (("t_c_sweep", "Table 4 FxTD"),
                        ("t_c_sweep_fast_td", "FxTD time-scaled x{scale:g}")):
         rows = sorted(result[key].values(), key=lambda row: row["T_c"])

@@ -23,8 +23,11 @@ from auv_marl.baselines.drpsc.triggers import MemoryTrigger, RelativeTrigger
 from auv_marl.baselines.policy import list_policies, make_policy
 from auv_marl.evaluation.reproduce_drpsc import (
     COMPARATORS,
+    cells_below,
     claim_holds,
+    claim_status,
     disturbance_variation_events,
+    events_lower_bound,
     make_scenario_env,
     run_starts,
     usv_axis_faster,
@@ -233,18 +236,81 @@ def test_usv5_y_settles_first_not_reproduced(runs):
 def test_transmission_claims_not_reproduced(runs):
     """Not reproduced: DRPSC's AUV τ_u transmits on more than 10 % of samples.
 
-    Reason (bound of ``measure_start``): between events |τ̄ − τ_E| < ξ₁|τ_E| + ξ₂, so a
-    held command that cancels f_u = 2 sin(0.8t) cos(0.2t) needs at least
-    TV(f_u) / (ξ₁ max|τ_E| + ξ₂) events, above 10 % of the samples after 20 s from every
-    start with §5.1's ξ₁ = 0.005, ξ₂ = 0.0002; DRPSC transmits about that much. The
-    "half of the comparators'" claim fails on the same channel (SMC needs the same events)
-    and on the USVs' τ_x, τ_y, which our comparators (sharing DRPSC's gains) use less.
+    Reason: a held command that cancels f_u = 2 sin(0.8t) cos(0.2t) needs at least
+    (TV(f_u) − 2θP)/(θ + δ) events (``events_lower_bound``), 11.9 % of the 350 s run's
+    samples with §5.1's ξ₁ = 0.005, ξ₂ = 0.0002 and DRPSC's max|τ_E| ≈ 8 N
+    (``test_events_lower_bound_matches_the_independent_estimate``). Over the 5 s after 20 s
+    of these 25 s runs the bound is below 10 % (a short window has few samples per turning
+    point), so here the claim is asserted on its measured side only, with DRPSC's rate at
+    or above the bound. The "half of the comparators'" claim fails on the same channel
+    (SMC needs the same events) and on the USVs' τ_x, τ_y, which our comparators (sharing
+    DRPSC's gains) use less.
     """
     steady = [f["tau_u_steady_pct"]["auv_1"] for f in runs["drpsc"]["figures"]]
-    assert sum(s["needed"] > 10.0 for s in steady) >= NEED
+    assert sum(0.0 < s["needed"] <= s["measured"] for s in steady) >= NEED
     assert sum(s["measured"] > 10.0 for s in steady) >= NEED
     assert _holds(runs, "transmissions_at_most_10pct") <= STARTS.n - NEED
     assert _holds(runs, "transmissions_at_most_half") <= STARTS.n - NEED
+
+
+def test_control_sd_and_rmse_claims_not_reproduced(runs):
+    """Not reproduced ([DRPSC] §5.2, Table 4): "smaller control SD" and "lower RMSE at the
+    normal disturbance level" fail in ≥ 9 of 10 starts, each asserted on its measured side
+    with the measured reason: FTSMC's applied-input SD is below DRPSC's on ≥ 7 of the 12
+    USV channels and usv_5's τ_y SD under DRPSC is more than twice FTSMC's; FTSMC's RMSE
+    at ×1 is below DRPSC's on ≥ 7 of the 12 USV axes (docs/baselines/drpsc.md)."""
+    paired = _paired(runs)
+    assert _holds(runs, "control_sd_smaller") <= STARTS.n - NEED
+    assert _holds(runs, "rmse_lower_normal") <= STARTS.n - NEED
+    for fig in ("control_sd", "rmse_normal"):
+        lower = [cells_below(f, fig, than=("drpsc",), vehicles="usv", subject="ftsmc")
+                 for f in paired]
+        assert all(total == 12 for _, total in lower)
+        assert sum(k >= 7 for k, _ in lower) >= NEED, (fig, lower)
+    ratio = [f["drpsc"]["control_sd"]["usv_5"]["tau_y"] / f["ftsmc"]["control_sd"]["usv_5"]
+             ["tau_y"] for f in paired]
+    assert sum(r > 2.0 for r in ratio) >= NEED, ratio
+    assert claim_status(_holds(runs, "rmse_lower_normal"), STARTS.n) == "not reproduced"
+
+
+def test_events_lower_bound_matches_the_independent_estimate():
+    """The closed form (TV − 2θP)/(θ + δ) on the printed f_u over the 350 s run, with θ =
+    0.005 · 8.02 + 0.0002 = 0.0403 N (DRPSC's max|τ_E| after 20 s, docs/baselines/drpsc.md),
+    against the independent estimate (244 − 2·0.0403·111)/(0.0403 + 0.016) ≈ 4,180 events
+    ≈ 11.9 % of 35,000 samples; and its parts: TV 244 N, 111 turning points, δ 0.016 N."""
+    steps = 35_000
+    t = np.arange(steps + 1) * 0.01
+    f = 2.0 * np.sin(0.8 * t) * np.cos(0.2 * t)
+    b = events_lower_bound(f, 0.005, 8.02, 0.0002)
+    assert b["turning_points"] == 111
+    assert b["total_variation"] == pytest.approx(244.0, abs=0.5)
+    assert b["max_step_change"] == pytest.approx(0.016, abs=5e-5)
+    assert b["threshold"] == pytest.approx(0.0403, rel=1e-12)
+    independent = (244.0 - 2 * 0.0403 * 111) / (0.0403 + 0.016)
+    assert b["events"] == pytest.approx(independent, rel=5e-3)
+    assert 100 * b["events"] / steps == pytest.approx(11.9, abs=0.05)
+    assert b["naive"] > 1.4 * b["events"]  # the naive TV/θ (17.3 %) overstates it
+
+
+@pytest.mark.parametrize("memory", [False, True])
+def test_events_lower_bound_holds_for_a_command_that_cancels_f(memory):
+    """Brute force: the §5.1 AUV trigger (memoryless relative rule, and METM with ξ₃, ξ₄ and
+    Λ = 1 s) offered τ̄ = f_u + c for 60 s, c = 0, 3, 6 N, transmits at least the closed-form
+    bound with θ = ξ₁ max|τ̄| + ξ₂; the bound is not vacuous (> 5 % of the samples for c = 6,
+    where the naive TV/θ is ≈ 7 points above it)."""
+    steps = 6000
+    t = np.arange(steps + 1) * 0.01
+    c = np.array([0.0, 3.0, 6.0])
+    tau = (2.0 * np.sin(0.8 * t) * np.cos(0.2 * t))[:, None] + c[None, :]
+    trig = (MemoryTrigger(0.005, 0.0002, 0.2, 0.05, 1.0, (1, 3), 0.01) if memory
+            else RelativeTrigger(0.005, 0.0002, (1, 3), 0.01))
+    for k, value in enumerate(tau):
+        trig.update(k, value[None, :])
+    for j in range(3):
+        b = events_lower_bound(tau[:, j], 0.005, np.abs(tau[:, j]).max(), 0.0002)
+        assert trig.count[0, j] >= b["events"], (j, trig.count[0, j], b)
+    b6 = events_lower_bound(tau[:, 2], 0.005, np.abs(tau[:, 2]).max(), 0.0002)
+    assert b6["events"] > 0.05 * steps
 
 
 def test_memory_trigger_without_memory_is_relative():
@@ -304,6 +370,10 @@ def test_disturbance_variation_events():
     assert auv["channels"] == ["tau_u", "tau_q", "tau_r"]
     np.testing.assert_allclose(auv["total_variation"], [tv, 0.0, 0.0], rtol=1e-9, atol=1e-12)
     np.testing.assert_allclose(auv["events_pct"][0], 100 * tv / (0.005 * 8.0 + 0.0002) / steps)
+    bound = events_lower_bound(2.0 * np.sin(0.8 * t) * np.cos(0.2 * t), 0.005, 8.0, 0.0002)
+    np.testing.assert_allclose(auv["lower_bound_pct"][0], 100 * bound["events"] / steps)
+    assert 0.0 < auv["lower_bound_pct"][0] < auv["events_pct"][0]
+    assert auv["lower_bound_pct"][1:] == [0.0, 0.0] and auv["turning_points"][1:] == [0, 0]
     tv_x = np.abs(np.diff(2.0 * np.sin(0.1 * t))).sum()
     np.testing.assert_allclose(out["usv3"]["total_variation"][0], tv_x, rtol=1e-9)
 

@@ -39,7 +39,13 @@ from auv_marl.comm.delay import FixedDelay, NoDelay
 from auv_marl.comm.graph import Graph
 from auv_marl.comm.loss import BernoulliLoss, NoLoss
 from auv_marl.dynamics import get_model
-from auv_marl.evaluation.reproduce_empc import _episode, claim_holds
+from auv_marl.evaluation.reproduce_empc import (
+    ABOUT_4_S,
+    _episode,
+    claim_holds,
+    claim_status,
+    settling_time,
+)
 from auv_marl.evaluation.spread import PerturbedStarts
 from auv_marl.rollout import run_episode
 from auv_marl.world.obstacles import make_obstacles
@@ -49,6 +55,7 @@ SHORT = {"horizon_steps": 10, "max_iter": 60}
 STARTS = PerturbedStarts(n=10)  # seeds 0–9, initial positions ± 1e-6 m
 A_STEPS = 120  # 12 s: A's solves are over by t = 2 s; RMSE over t ≥ 8 s (reproduce_empc)
 B_STEPS = 200  # 20 s: the first sphere passage, where B's clearance is smallest
+B_SETTLE_STEPS = 270  # 27 s: past the second passage, after which B's error stays < 0.5 m
 
 
 def _small_ocp(solver, n=6, field=None):
@@ -419,13 +426,46 @@ def test_empc_claims_in_a_hold_in_9_of_10_starts(starts_a):
 
 
 def test_empc_path_is_not_shorter_than_mpc_in_a(starts_a):
-    """The paper's "EMPC's path is shorter than MPC's" is not reproduced (docs/baselines/
-    empc.md, "Reproduction"): EMPC's path is the longer one in ≥ 9 of 10 starts, by < 5 %.
-    Stated as the rate of the non-reproduced claim, so that it cannot XPASS on another CPU."""
-    pairs = list(zip(starts_a["empc"], starts_a["mpc"]))
-    shorter = [e["path_length"] < m["path_length"] for e, m in pairs]
-    assert sum(shorter) <= 1, shorter
-    assert sum(e["path_length"] <= 1.05 * m["path_length"] for e, m in pairs) >= 9
+    """The paper's "EMPC's path is shorter than MPC's" ([EMPC] §5.1, Fig. 12) is not
+    reproduced (docs/baselines/empc.md, "Reproduction"): EMPC's path is the longer one in
+    ≥ 9 of 10 starts.  Stated as the rate of the non-reproduced claim, so that it cannot
+    XPASS on another CPU."""
+    holds = [claim_holds({"empc": e, "mpc": m})["empc_path_shorter_than_mpc"]
+             for e, m in zip(starts_a["empc"], starts_a["mpc"])]
+    assert sum(holds) <= 1, holds
+    assert claim_status(sum(holds), len(holds)) == "not reproduced"
+
+
+def test_settling_time_follows_the_env_metric_definition():
+    """``settling_time``: the sample after the last one at or above the band; None if the
+    last sample is; 0.0 if none is (``envs.metrics.convergence_time``)."""
+    t = np.arange(1, 6) * 0.1
+    errors = np.array([[3.0, 0.1], [0.4, 0.6], [0.3, 0.2], [0.1, 0.7], [0.1, 0.1]])
+    assert settling_time(errors, t, 0.5) == pytest.approx(0.5)
+    assert settling_time(errors, t, 5.0) == 0.0
+    assert settling_time(errors, t, 0.1) is None
+
+
+def test_mpc_about_4s_is_a_tighter_band_than_0_5_m(starts_a):
+    """[EMPC] §5.1 (Fig. 7b): "MPC requires … about 4 s" to follow the trajectory.  With the
+    env's 0.5 m band MPC settles earlier (not reproduced: ≤ 1 of 10 starts in [3.5, 4.5] s);
+    the paper prints no threshold, and at 0.2 m and 0.1 m MPC settles inside [3.5, 4.5] s in
+    ≥ 9 of 10, with EMPC earlier than MPC (the contrast the paper draws) in ≥ 9 of 10.  The
+    settling times do not shrink with the band (a check of the bookkeeping)."""
+    holds = [claim_holds({"mpc": m}, scenario="A")["mpc_converges_in_about_4s"]
+             for m in starts_a["mpc"]]
+    assert sum(holds) <= 1, [m["convergence_time_s"] for m in starts_a["mpc"]]
+    for band in ("0.2", "0.1"):
+        key = f"settling_{band}m_s"
+        inside = [m[key] is not None and ABOUT_4_S[0] <= m[key] <= ABOUT_4_S[1]
+                  for m in starts_a["mpc"]]
+        assert sum(inside) >= 9, (band, [m[key] for m in starts_a["mpc"]])
+        earlier = [e[key] is not None and m[key] is not None and e[key] < m[key]
+                   for e, m in zip(starts_a["empc"], starts_a["mpc"])]
+        assert sum(earlier) >= 9, (band, earlier)
+    for run in starts_a["mpc"] + starts_a["empc"]:
+        times = [run["convergence_time_s"], run["settling_0.2m_s"], run["settling_0.1m_s"]]
+        assert None not in times and times == sorted(times), times
 
 
 @pytest.fixture(scope="module")
@@ -455,6 +495,30 @@ def test_empc_claims_in_b_hold_in_9_of_10_starts(starts_b):
     for name in ("formation_pd", "zero"):
         assert sum(claim(r) for r in starts_b[name]) <= 1, name
     assert sum(r["min_obstacle_clearance"] < safe for r in starts_b["formation_pd"]) >= 9
+
+
+@pytest.fixture(scope="module")
+def settle_b():
+    """Scenario B, B_SETTLE_STEPS steps, from each perturbed start: EMPC and MPC."""
+    return {name: [_episode("empc_obstacles", name, s, B_SETTLE_STEPS, STARTS.jitter)
+                   for s in STARTS.seeds] for name in ("empc", "mpc")}
+
+
+def test_empc_does_not_converge_faster_than_mpc_in_b(settle_b):
+    """[EMPC] §5.2: "the formation convergence rate is faster when the EMPC strategy is
+    adopted" is not reproduced: EMPC's 0.5 m settling time is below MPC's in ≤ 1 of 10
+    starts.  Both leave the 0.5 m band last passing the second sphere (after 20 s) and
+    settle within 0.2 s of each other in ≥ 9 of 10: the band is set by the passage."""
+    pairs = list(zip(settle_b["empc"], settle_b["mpc"]))
+    holds = [claim_holds({"empc": e, "mpc": m}, scenario="B")["empc_converges_faster_in_b"]
+             for e, m in pairs]
+    assert sum(holds) <= 1, holds
+    together = [e["convergence_time_s"] is not None and m["convergence_time_s"] is not None
+                and min(e["convergence_time_s"], m["convergence_time_s"]) > 20.0
+                and abs(e["convergence_time_s"] - m["convergence_time_s"]) <= 0.2 + 1e-9
+                for e, m in pairs]
+    assert sum(together) >= 9, [(e["convergence_time_s"], m["convergence_time_s"])
+                                for e, m in pairs]
 
 
 def test_terminal_mode_needs_the_invariant_set():
