@@ -6,10 +6,10 @@ Two loops over the same functional env (``auv_marl.functional``):
   solver-backed or learned) acts on the agents' LocalViews of a ``FormationEnv``; hooks
   record what the caller needs after every step (:class:`TrajectoryRecorder` for plots,
   :class:`FrameRecorder` for videos).
-- :func:`scan_episode`, the compiled loop: a pure controller
+- :func:`scan_episode` / :func:`scan_from`, the compiled loop: a pure controller
   (``baselines.pure.PureController``) and the env step
   run inside one ``jax.lax.scan`` (jit and vmap it over keys to run many episodes at once);
-  a pure ``record(state, obs, reward, info)`` gives the per-step outputs.
+  a pure ``record(state, policy_state, obs, reward, info)`` gives the per-step outputs.
 """
 
 from __future__ import annotations
@@ -124,24 +124,56 @@ def scan_episode(
 ):
     """One episode of ``n_steps`` in ``jax.lax.scan`` (call under ``jax.jit``/``jax.vmap``).
 
+    Resets from ``key`` and runs :func:`scan_from`.
+
     Args:
         spec: ``functional.build(...)`` of the scenario.
         controller: A ``baselines.pure.PureController`` (traced with ``xp = jax.numpy``).
         key: JAX PRNG key of the episode (reset, every step's noise and the controller's).
-        n_steps: Steps to run (static). Steps after the episode ended leave the state as it
-            was (``done`` stays True in the outputs).
-        record: ``record(state, obs, reward, info) -> pytree`` of per-step outputs; default
-            the reward.
+        n_steps: Steps to run (static).
+        record: See :func:`scan_from`.
 
     Returns:
         ``(final EnvState, final policy state, outputs stacked over steps, done per step)``.
 
     """
     jax, jnp = functional.jax_namespace()
-    record = record or (lambda state, obs, reward, info: reward)
     reset_key, key = jax.random.split(key)
     state, _ = functional.reset(spec, reset_key)
-    policy_state = controller.init(spec, state, jnp)
+    return scan_from(spec, controller, state, controller.init(spec, state, jnp), key, n_steps,
+                     record)
+
+
+def scan_from(
+    spec: Any,
+    controller: Any,
+    state: Any,
+    policy_state: Any,
+    key: Any,
+    n_steps: int,
+    record: Callable[..., Any] | None = None,
+):
+    """``n_steps`` closed-loop steps from a given episode and controller state, in one scan.
+
+    Args:
+        spec: ``functional.build(...)`` of the scenario (traced values inside it are fine,
+            e.g. a disturbance scaled by a traced factor).
+        controller: A ``baselines.pure.PureController``.
+        state: The ``functional.EnvState`` to start from (e.g. a numpy env's reset, as JAX
+            arrays).
+        policy_state: The controller's state at ``state``.
+        key: JAX PRNG key of every step's noise and the controller's.
+        n_steps: Steps to run (static). Steps after the episode ended leave both states as
+            they were (``done`` stays True in the outputs).
+        record: ``record(state, policy_state, obs, reward, info) -> pytree`` of per-step
+            outputs after each step; default the reward.
+
+    Returns:
+        ``(final EnvState, final policy state, outputs stacked over steps, done per step)``.
+
+    """
+    jax, jnp = functional.jax_namespace()
+    record = record or (lambda state, policy_state, obs, reward, info: reward)
 
     def body(carry, step_key):
         state, policy_state, done = carry
@@ -151,7 +183,7 @@ def scan_episode(
         new_state, obs, reward, terminated, truncated, info = functional.step_controls(
             spec, state, controls, transmit, env_key
         )
-        out = record(new_state, obs, reward, info)
+        out = record(new_state, new_policy_state, obs, reward, info)
         keep = lambda new, old: jnp.where(done, old, new)  # noqa: E731
         new_state = jax.tree_util.tree_map(keep, new_state, state)
         new_policy_state = jax.tree_util.tree_map(keep, new_policy_state, policy_state)
@@ -171,4 +203,5 @@ __all__ = [
     "TrajectoryRecorder",
     "run_episode",
     "scan_episode",
+    "scan_from",
 ]

@@ -48,7 +48,8 @@ def _final_error(spec, act, keys, steps):
     def one(key):
         _, _, errors, done = scan_episode(
             spec, act, key, steps,
-            record=lambda state, obs, reward, info: jnp.mean(info.terms.formation_error))
+            record=lambda state, policy_state, obs, reward, info: jnp.mean(
+                info.terms.formation_error))
         return errors[-1], done
 
     return jax.jit(jax.vmap(one))(keys)

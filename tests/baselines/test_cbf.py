@@ -15,7 +15,7 @@ from auv_marl.baselines import cbf, go_to_goal  # noqa: F401  (registers the pol
 from auv_marl.baselines.policy import make_policy
 from auv_marl.baselines.qp import solve_projection_qp
 from auv_marl.evaluation.spread import PerturbedStarts, rate
-from auv_marl.rollout import run_episode
+from auv_marl.rollout import TrajectoryRecorder, run_episode
 
 GOALS = {"auv_1": [60.0, 33.0, -5.0], "auv_2": [60.0, 33.0, -5.0]}  # beyond the box of B
 STEPS = 240  # the nominal first enters an obstacle at step 212 (seed 0)
@@ -123,9 +123,9 @@ def _over_starts(policy_fn, steps):
     env = auv_marl.make_env("empc_obstacles", **STARTS.overrides())
     out = []
     for seed in STARTS.seeds:
-        record: dict = {}
-        metrics = run_episode(env, policy_fn(), seed=seed, steps=steps, record=record)
-        final = np.asarray(record["positions"][-1])
+        trajectory = TrajectoryRecorder(env)
+        metrics = run_episode(env, policy_fn(), seed=seed, steps=steps, hooks=[trajectory])
+        final = np.asarray(trajectory.data["positions"][-1])
         metrics["progress"] = (np.linalg.norm(START - GOAL, axis=1)
                                - np.linalg.norm(final - GOAL, axis=1))
         out.append(metrics)
