@@ -232,11 +232,6 @@ class VehicleModel:
             per ν DOF (dynamic models) or world-frame velocity perturbation (kinematic).
         presets: Named parameter sets; see :meth:`default_params`.
         default_preset: Preset used when ``default_params()`` gets no name.
-        rk4_step: ``None``, or ``(state, dt, tau, disturbance, current, params, xp) -> state``:
-            one classical RK4 step of ``derivative`` over ``dt`` in fewer array operations,
-            with the values of ``integrators.rk4_step(derivative, state, dt, tau,
-            disturbance, current, params, xp)`` (bit for bit under numpy); used by
-            ``integrators.integrate_model``.
 
     """
 
@@ -260,7 +255,6 @@ class VehicleModel:
     pose_index: tuple[int | None, int | None, int | None, int | None, int | None]
     prefix: str
     kind: str
-    rk4_step: Callable[..., Any] | None = None
 
     def __post_init__(self) -> None:
         for what, names in (("input_names", self.input_names), ("input_units", self.input_units)):

@@ -87,7 +87,7 @@ def integrate(
 def integrate_model(
     model: Any, state: Any, dt: float, substeps: int, method: str, *args: Any
 ) -> Any:
-    """:func:`integrate` of ``model.derivative``, taking ``model.rk4_step`` for RK4 when given.
+    """:func:`integrate` of ``model.derivative``.
 
     Args:
         model: A :class:`~auv_marl.dynamics.base.VehicleModel`.
@@ -104,12 +104,4 @@ def integrate_model(
         ValueError: Unknown ``method`` or ``substeps`` not an int ≥ 1.
 
     """
-    fused = model.rk4_step
-    if method != "rk4" or fused is None:
-        return integrate(model.derivative, state, dt, substeps, method, *args)
-    if isinstance(substeps, bool) or not isinstance(substeps, Integral) or substeps < 1:
-        raise ValueError(f"substeps must be an int >= 1, got {substeps!r}")
-    h = dt / substeps
-    for _ in range(int(substeps)):
-        state = fused(state, h, *args)
-    return state
+    return integrate(model.derivative, state, dt, substeps, method, *args)

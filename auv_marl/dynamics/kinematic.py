@@ -84,49 +84,6 @@ def derivative(state: Any, tau: Any, disturbance: Any, current: Any, params: Any
     )
 
 
-def rk4_step(
-    state: Any, dt: Any, tau: Any, disturbance: Any, current: Any, params: Any, xp: Any
-) -> Any:
-    """One classical RK4 step of :func:`derivative` over ``dt`` (inputs held constant).
-
-    ψ̇ = r + δ_ψ does not depend on the state, so the stage headings are known up front: ψ,
-    ψ + dt/2·ψ̇ (stages 2 and 3 coincide, so k₃ = k₂) and ψ + dt·ψ̇; one cos and one sin over
-    the three give every stage. Each value is computed with the same operations in the same
-    order as ``integrators.rk4_step(derivative, ...)``, so the result is that step's, bit for
-    bit under numpy.
-
-    Args:
-        state: (n, 4) [m, m, m, rad] pose ``[x, y, z, ψ]``.
-        dt: Step [s] (scalar).
-        tau: (n, 4) commanded ``[u, v, w, r]`` (already saturated).
-        disturbance: (n, 4) world-frame velocity perturbation.
-        current: (n, 3) [m/s] world-frame water velocity.
-        params: KinematicAUVParams (unused, as in :func:`derivative`).
-        xp: Array namespace.
-
-    Returns:
-        (n, 4) pose after ``dt``.
-
-    """
-    del params
-    half = 0.5 * dt
-    yaw_rate = tau[:, 3] + disturbance[:, 3]
-    psi = state[:, 3]
-    stage_psi = xp.stack([psi, psi + half * yaw_rate, psi + dt * yaw_rate])  # (3, n)
-    c, s = xp.cos(stage_psi), xp.sin(stage_psi)
-    u, v = tau[:, 0], tau[:, 1]
-    x_dot = u * c - v * s + disturbance[:, 0] + current[:, 0]
-    y_dot = u * s + v * c + disturbance[:, 1] + current[:, 1]
-    z_dot = tau[:, 2] + disturbance[:, 2] + current[:, 2]
-    k_xy = stack_last([x_dot, y_dot], xp)  # (3, n, 2): stages k₁, k₂ = k₃, k₄
-    k_zr = stack_last([z_dot, yaw_rate], xp)  # (n, 2): equal in every stage
-    two_xy, two_zr = 2.0 * k_xy[1], 2.0 * k_zr
-    rate = xp.concatenate(
-        [k_xy[0] + two_xy + two_xy + k_xy[2], k_zr + two_zr + two_zr + k_zr], axis=-1
-    )  # k₁ + 2k₂ + 2k₃ + k₄, summed left to right as in the generic step
-    return state + (dt / 6.0) * rate
-
-
 def position(state: Any, xp: Any) -> Any:
     """(n, 3) [m] world position ``[x, y, z]`` (z up)."""
     del xp
@@ -183,5 +140,4 @@ KINEMATIC_AUV = VehicleModel(
     pose_index=(0, 1, 2, None, 3),
     prefix="auv",
     kind="kinematic",
-    rk4_step=rk4_step,
 )

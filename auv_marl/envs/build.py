@@ -91,10 +91,8 @@ class CoreSpec:
     vehicle_radius: float
     collision_radius: float
     max_input_dim: int
-    static_base_offsets: np.ndarray | None = None  # (N, 3) heading-0 offsets if time-invariant
     # Every follower holds a leader message in every state reached from initial_state: channel
     # 0 is ideal and links every follower to the leader, who broadcasts at step 0.
-    leader_always_held: bool = False
 
     @property
     def n_neighbor_slots(self) -> int:
@@ -328,14 +326,4 @@ def build_core_spec(scenario: Scenario) -> CoreSpec:
         vehicle_radius=scenario.vehicle_radius,
         collision_radius=scenario.collision_radius,
         max_input_dim=max(g.model.input_dim for g in groups),
-        static_base_offsets=(
-            np.asarray(formation.offsets(0.0, np.zeros(()), np))
-            if getattr(formation, "time_invariant", False)
-            else None
-        ),
-        leader_always_held=bool(
-            channels[0].is_ideal
-            and np.all(graph0.pinning > 0)
-            and np.all(channels[0].receive[1:, 0])
-        ),
     )

@@ -303,8 +303,6 @@ def _rotate_to_body(vectors, psi, xp):
 
 def base_offsets(spec: CoreSpec, t, xp):
     """(N, 3) formation offsets δ_i(t) at leader heading 0."""
-    if spec.static_base_offsets is not None:
-        return xp.asarray(spec.static_base_offsets)
     return spec.formation.offsets(t, xp.zeros(()), xp)
 
 
@@ -351,9 +349,7 @@ def leader_estimate(
 
     The held leader message (extrapolated by its age) when pinned, else the a_ij-weighted mean
     of the neighbours' implied leader positions p_j + v_j·age − δ_j. ``base`` and ``neighbors``
-    may pass precomputed ``base_offsets`` and ``neighbor_messages``. With
-    ``spec.leader_always_held`` the state must be reachable from ``initial_state`` (every
-    follower then holds a leader message, so the neighbour mean is not computed).
+    may pass precomputed ``base_offsets`` and ``neighbor_messages``.
     """
     channel = state.channels[0]
     lead_msg = channel.held_payload[1:, 0]  # (N, 10): what each follower holds from node 0
@@ -362,9 +358,6 @@ def leader_estimate(
     lead_age = xp.where(lead_valid, state.step - lead_sent, 0) * spec.dt
     lead_pos = lead_msg[:, :3] + lead_msg[:, 5:8] * lead_age[:, None]
     lead_psi = lead_msg[:, 4] + lead_msg[:, 9] * lead_age
-    if spec.leader_always_held:  # lead_valid is all True: the neighbour mean is never chosen
-        return LeaderEstimate(lead_pos, lead_msg[:, 5:8], lead_psi, lead_valid)
-
     if neighbors is None:
         neighbors = neighbor_messages(spec, state, xp)
     payload, age, valid = neighbors

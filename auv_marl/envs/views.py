@@ -158,10 +158,7 @@ def build_views(
     pos, psi, est = perception.positions, perception.headings, perception.leader
     t = state.step * spec.dt
     offsets = perception.offsets
-    if spec.static_base_offsets is None:
-        ahead = core.formation_offsets(spec, t + spec.dt, est.heading, np)
-    else:  # time-invariant offsets: δ_i(t + dt) is δ_i(t) for the same heading, bit for bit
-        ahead = offsets
+    ahead = core.formation_offsets(spec, t + spec.dt, est.heading, np)
     offset_rates = (ahead - offsets) / spec.dt
     desired = _frozen(np.where(spec.vertical_weight > 0, est.position + offsets, pos))
     desired_velocity = _frozen(est.velocity + offset_rates)

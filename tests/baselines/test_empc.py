@@ -38,7 +38,7 @@ from auv_marl.comm import ChannelSpec, channel_step, init_channel_state, sample_
 from auv_marl.comm.delay import FixedDelay, NoDelay
 from auv_marl.comm.graph import Graph
 from auv_marl.comm.loss import BernoulliLoss, NoLoss
-from auv_marl.dynamics import get_model
+from auv_marl.dynamics import get_model, rk4_step
 from auv_marl.evaluation.reproduce_empc import (
     ABOUT_4_S,
     _episode,
@@ -608,10 +608,10 @@ def test_inter_sample_margin_bounds_the_clearance_between_samples():
     zero = np.zeros((m, 3))
     path, x = [x0[:, :3]], x0
     for _ in range(50):
-        x = model.rk4_step(x, dt / 50, u, dist, zero, params, np)
+        x = rk4_step(model.derivative, x, dt / 50, u, dist, zero, params, np)
         path.append(x[:, :3])
     path = np.stack(path, axis=1)  # (m, 51, 3)
-    nominal = model.rk4_step(x0, dt, u, np.zeros((m, 4)), zero, params, np)
+    nominal = rk4_step(model.derivative, x0, dt, u, np.zeros((m, 4)), zero, params, np)
     assert np.max(np.linalg.norm(nominal[:, :3] - path[:, -1], axis=1)) <= eps1
     speed = np.linalg.norm(limits[:3]) + c0
     arc = np.linalg.norm(limits[:2]) * (limits[3] + c0) * dt**2 / 2

@@ -1,13 +1,11 @@
 """Numpy fast paths of the env's hot loop: each equals the generic code it replaces, bit for bit."""
 
-import dataclasses
 
 import numpy as np
 import pytest
 
 import auv_marl
 from auv_marl.envs import core
-from auv_marl.envs.views import LocalView, ReceivedMessages, build_views, link_tables
 from auv_marl.world.obstacles import select_nearest
 
 
@@ -29,35 +27,6 @@ def test_select_nearest_integer_gather_equals_take_along_axis(shape, k):
     generic = select_nearest(sd[None], grad[None], k, 4.0, np)
     for a, b in zip(fast, generic, strict=True):
         _same(a, b[0])
-
-
-@pytest.mark.parametrize("scenario", ["empc_obstacles", "empc_obstacle_free", "stress_hetero_16"])
-def test_build_views_shortcuts_equal_the_generic_views(scenario, helpers):
-    """Time-invariant offsets (offset rate from δ_i(t) itself) and the cached receiver index
-    give the views of the generic offsets, field for field and bit for bit."""
-    env = auv_marl.make_env(scenario, max_steps=30)
-    spec = env.spec_core
-    generic = dataclasses.replace(spec, static_base_offsets=None)
-    rng = np.random.default_rng(0)
-    env.reset(seed=2)
-    while env.agents:
-        state = env.core_state
-        fast = build_views(spec, state, env._obs, None, env._perception, link_tables(spec))
-        slow = build_views(generic, state, env._obs)
-        assert list(fast) == list(slow)
-        for name, view in fast.items():
-            for field in (f.name for f in dataclasses.fields(LocalView)):
-                a, b = getattr(view, field), getattr(slow[name], field)
-                if field == "messages":
-                    assert list(a) == list(b)
-                    for channel in a:
-                        for part in (f.name for f in dataclasses.fields(ReceivedMessages)):
-                            _same(getattr(a[channel], part), getattr(b[channel], part))
-                elif isinstance(a, np.ndarray):
-                    _same(a, b)
-                else:
-                    assert type(a) is type(b) and a == b
-        env.step(helpers.sample_actions(env, rng))
 
 
 @pytest.mark.parametrize("scenario", auv_marl.list_scenarios())
