@@ -39,12 +39,12 @@ from __future__ import annotations
 
 import functools
 import math
-import time
 from typing import Any
 
 import numpy as np
 
 from auv_marl.evaluation.spread import PerturbedStarts, format_spread, rate, spread
+from auv_marl.rollout import run_episode
 
 SCENARIOS = {"A": "empc_obstacle_free", "B": "empc_obstacles"}
 POLICIES = ("empc", "mpc", "backstepping", "backstepping_saturated",
@@ -137,26 +137,20 @@ def _episode(scenario: str, policy_name: str, seed: int, steps: int | None,
         env = auv_marl.make_env(scenario, **overrides)
     registered, params = VARIANTS.get(policy_name, (policy_name, {}))
     policy = make_policy(registered, **params)
-    env.reset(seed=seed)
-    policy.reset(env, seed)
     errors, positions, speeds, times = [], [], [], []
     violations = 0
-    policy_wall = 0.0
-    start = time.perf_counter()
-    while env.agents:
-        views = env.local_views()
-        acting = time.perf_counter()
-        actions = policy.act(views)
-        policy_wall += time.perf_counter() - acting
-        _, _, _, _, infos = env.step(actions)
+
+    def record(env: Any, infos: dict) -> None:
+        nonlocal violations
         applied = np.concatenate(env.core_state.applied)
         violations += int(np.sum(np.any(np.abs(applied) > PAPER_BOUNDS + 1e-9, axis=1)))
         errors.append([infos[a]["formation_error"] for a in sorted(infos)])
         positions.append(core.positions(env.spec_core, env.core_state, np))
         speeds.append(applied)
         times.append(env.core_state.step * env.spec_core.dt)
-    wall = time.perf_counter() - start
-    metrics = env.episode_metrics()
+
+    metrics = run_episode(env, policy, seed, hooks=[record])
+    wall, policy_wall = metrics["wall_time_s"], metrics["policy_wall_time_s"]
     errors = np.asarray(errors)
     t = np.asarray(times)
     late = errors[t >= SETTLE_S]

@@ -44,6 +44,7 @@ import auv_marl
 from auv_marl.baselines.consensus import LMIConsensus
 from auv_marl.envs import core
 from auv_marl.evaluation.spread import PerturbedStarts, format_spread, rate, spread
+from auv_marl.rollout import run_episode
 from auv_marl.scenario import load_scenario
 
 REPORT_TIMES = (100.0, 250.0, 500.0, 1000.0)
@@ -94,19 +95,19 @@ def run_consensus(scenario: Any, steps: int, seed: int, jitter: float = 0.0,
     """
     env = auv_marl.make_env(scenario, initial_position_jitter=jitter)
     policy = LMIConsensus(**policy_params)
-    env.reset(seed=seed)
+    env.reset(seed=seed)  # the start and the sampling ratio (run_episode resets to the same)
     policy.reset(env, seed)
     ratio = policy.sampling_steps
     first = _error_vectors(env)
-    history, max_altitude = [np.linalg.norm(first, axis=1)], -np.inf
-    for _ in range(steps * ratio):
-        if not env.agents:
-            break
-        env.step(policy.act(env.local_views()))
+    history, altitudes = [np.linalg.norm(first, axis=1)], [-np.inf]
+
+    def record(env: Any, infos: dict) -> None:
         if env.core_state.step % ratio == 0:
             history.append(np.linalg.norm(_error_vectors(env), axis=1))
-        altitude = np.max(core.positions(env.spec_core, env.core_state, np)[:, 2])
-        max_altitude = max(max_altitude, float(altitude))
+        altitudes.append(np.max(core.positions(env.spec_core, env.core_state, np)[:, 2]))
+
+    run_episode(env, policy, seed, steps * ratio, hooks=[record])
+    max_altitude = float(max(altitudes))
     errors = np.asarray(history)  # (steps + 1, N)
     dt = policy.period
     at = {f"{t:g}": float(errors[int(round(t / dt))].max())
