@@ -20,6 +20,7 @@ clf_cbf                   CLF–CBF QP safety filter around any nominal policy  
 go_to_goal                straight-line rendezvous (an unsafe nominal for the filter)   –
 lyapunov_backstepping     backstepping tracking for the underactuated 5-DOF AUV         [LYAP-OPT]
 coop_path_following       γ-coordination with event-triggered communication             [LYAP-OPT]
+point_stabilization       τ = −JᵀK_P e − K_D ν + g(η), fully actuated 5-DOF AUV         [LYAP-OPT]
 ========================  ============================================================  =======
 """
 
@@ -34,6 +35,7 @@ from auv_marl.baselines import (
     go_to_goal,
     lyapunov,
     path_following,
+    point_stabilization,
     pt_adrc,
     triggers,
 )
@@ -53,6 +55,7 @@ __all__ = [
     "lyapunov",
     "make_policy",
     "path_following",
+    "point_stabilization",
     "pt_adrc",
     "register_policy",
     "triggers",

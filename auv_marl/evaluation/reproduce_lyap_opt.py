@@ -23,7 +23,13 @@ from typing import Any
 import numpy as np
 
 import auv_marl
-from auv_marl.baselines import cbf, go_to_goal, lyapunov, path_following  # noqa: F401
+from auv_marl.baselines import (  # noqa: F401
+    cbf,
+    go_to_goal,
+    lyapunov,
+    path_following,
+    point_stabilization,
+)
 from auv_marl.baselines.policy import make_policy
 from auv_marl.envs import core
 from auv_marl.evaluation.spread import PerturbedStarts, format_spread, rate, spread
@@ -146,6 +152,45 @@ def lyap_run(disturbed: bool, delta: float, seed: int, jitter: float,
     }
 
 
+POINT_TOLERANCE_M = 0.01
+"""Point stabilization converged: final position error below 1 cm."""
+V_INCREASE_TOLERANCE = 1e-9
+"""Largest allowed one-step increase of V, relative to V at the start (RK4 rounding)."""
+
+
+def ps_run(policy_name: str, seed: int, jitter: float, steps: int | None = None) -> dict:
+    """One ``point_stabilization_auv5`` run: final pose error and the Lyapunov function V.
+
+    V = ½(νᵀMν + eᵀK_P e) with the nominal M and the point_stabilization K_P, for the
+    ``zero`` control too (the same V, so the two runs are measured alike).
+    """
+    env = auv_marl.make_env("point_stabilization_auv5", initial_position_jitter=jitter)
+    gains = point_stabilization.PointStabilization().k_p
+    mass = np.asarray(env.spec_core.groups[0].params_nominal.mass_diagonal, float)
+    target = np.array([*env.scenario.leader.reference["start"], 0.0, 0.0])
+    values: list[float] = []
+
+    def record(env: Any, infos: dict) -> None:
+        state = env.core_state.groups[0][0]
+        values.append(point_stabilization.lyapunov_value(state, target, gains, mass))
+
+    env.reset(seed=seed)
+    start = point_stabilization.lyapunov_value(env.core_state.groups[0][0], target, gains, mass)
+    m = run_episode(env, make_policy(policy_name), seed=seed, steps=steps, hooks=[record])
+    increases = np.diff(np.concatenate([[start], values]))
+    final = env.core_state.groups[0][0]
+    return {"final_position_error": float(np.linalg.norm(final[:3] - target[:3])),
+            "final_heading_error": float(abs(point_stabilization.pose_error(
+                final[:5], target)[4])),
+            "largest_V_increase_rel": float(max(increases.max(), 0.0) / start),
+            "V_final_rel": float(values[-1] / start),
+            "saturated_fraction": m["saturated_fraction"],
+            "numerical_failure": m["numerical_failure"]}
+
+
+PS_CASES = ("point_stabilization", "zero")
+
+
 def claims(per_start: dict[str, dict[str, list[dict]]]) -> dict[str, dict]:
     """Claim rates over the starts (``spread.rate``); paired per start where runs are compared.
 
@@ -162,7 +207,11 @@ def claims(per_start: dict[str, dict[str, list[dict]]]) -> dict[str, dict]:
     * ``pinned_error_is_delta``: on the nominal plant the pinned vehicle ends at ‖δ‖ (within
       ``PINNED_TOLERANCE``) for every δ; ``error_proportional_to_delta``: over
       ``PROPORTIONAL_DELTAS`` the team mean grows with δ and (mean/δ) varies by a factor
-      below ``PROPORTIONALITY``; ``no_numerical_failure``.
+      below ``PROPORTIONALITY``; ``no_numerical_failure``;
+    * ``point_stabilization_converges``: the final position error is below
+      ``POINT_TOLERANCE_M``; ``lyapunov_nonincreasing``: V never grows by more than
+      ``V_INCREASE_TOLERANCE`` · V(0) in a step; ``zero_input_stays_away``: the zero control
+      ends farther than 1 m from the target (the claim depends on the law).
     """
     c, p, ly = per_start["clf_cbf"], per_start["path_following"], per_start["lyapunov"]
     n = len(next(iter(c.values())))
@@ -210,6 +259,12 @@ def claims(per_start: dict[str, dict[str, list[dict]]]) -> dict[str, dict]:
     out["error_proportional_to_delta"] = rate([proportional(i) for i in range(n)])
     out["no_numerical_failure"] = rate([all(runs[i]["numerical_failure"] == ""
                                             for runs in ly.values()) for i in range(n)])
+    ps = per_start["point_stabilization"]
+    out["point_stabilization_converges"] = rate([
+        r["final_position_error"] < POINT_TOLERANCE_M for r in ps["point_stabilization"]])
+    out["lyapunov_nonincreasing"] = rate([
+        r["largest_V_increase_rel"] <= V_INCREASE_TOLERANCE for r in ps["point_stabilization"]])
+    out["zero_input_stays_away"] = rate([r["final_position_error"] > 1.0 for r in ps["zero"]])
     return out
 
 
@@ -236,6 +291,8 @@ def reproduce(quick: bool = False, plots_dir: str | None = None, seed: int = 0,
         "lyapunov": {lyap_case(disturbed, d): [lyap_run(disturbed, d, s, jitter, lyap_steps)
                                                for s in seeds]
                      for disturbed, deltas in LYAP_DELTAS.items() for d in deltas},
+        "point_stabilization": {name: [ps_run(name, s, jitter, 300 if quick else None)
+                                       for s in seeds] for name in PS_CASES},
     }
     return summarize(per_start, starts)
 
@@ -269,6 +326,8 @@ _SHOWN = {
                        "final_formation_error"),
     "lyapunov": ("final_error_auv_1", "final_error_mean", "mean_error_last_half",
                  "point_error_last_half", "final_formation_error_true_max"),
+    "point_stabilization": ("final_position_error", "final_heading_error",
+                            "largest_V_increase_rel", "V_final_rel", "saturated_fraction"),
 }
 
 
@@ -303,5 +362,8 @@ def format_report(result: dict) -> str:
                _SHOWN["path_following"], result["spread"]),
         _table("Lyapunov backstepping, pt_adrc_spiral_dive", result["lyapunov"],
                _SHOWN["lyapunov"], result["spread"]),
+        _table("Point stabilization, point_stabilization_auv5 (errors [m, rad], V relative "
+               "to V(0))", result["point_stabilization"], _SHOWN["point_stabilization"],
+               result["spread"]),
         "\n".join(claims_text),
     ])
