@@ -33,6 +33,7 @@ PAPER_POLICY = {
     "empc_obstacles": "empc",
     "lmi_spiral_delay": "lmi_consensus",
     "lmi_spiral_delay_auv5": "lmi_consensus",
+    "point_stabilization_auv5": "point_stabilization",
     "pt_adrc_spiral_dive": "pt_adrc",
     "stress_hetero_16": "formation_pd",
     "tracking_single": "clf_cbf",
