@@ -9,7 +9,8 @@ Prints (median of REPEATS timed windows each):
      (env time only: the policy's own time is left out);
   3. batched JAX agent-steps/s of BatchedFormationEnv at N_ENVS envs (default rbg keys, and
      with threefry keys for reference) next to a dynamics-only jitted RK4 loop of the same
-     vehicles (same count, same dt), i.e. the cost of the physics alone.
+     vehicles (same count, same dt), i.e. the cost of the physics alone, and, when vmas is
+     installed, VMAS ``navigation`` at the same envs and agents (3) on the CPU.
 
 Usage: python bench/env_step.py [--seconds 1.0] [--repeats 5] [--n-envs 4096]
 """
@@ -137,6 +138,31 @@ def batched_rates(n_envs: int, seconds: float, repeats: int,
     return env_rate, physics_rate
 
 
+def vmas_navigation_rate(n_envs: int, n_agents: int, seconds: float, repeats: int):
+    """Agent-steps/s of VMAS ``navigation`` (torch, CPU) at ``n_envs`` × ``n_agents``, or
+    None when vmas is not installed."""
+    try:
+        import torch
+        import vmas
+    except ImportError:
+        return None
+    env = vmas.make_env("navigation", num_envs=n_envs, device="cpu", continuous_actions=True,
+                        n_agents=n_agents, seed=0)
+    env.reset()
+    generator = torch.Generator().manual_seed(0)
+    actions = [torch.rand(n_envs, 2, generator=generator) * 2 - 1 for _ in env.agents]
+    env.step(actions)
+
+    def window() -> float:
+        calls, start = 0, time.perf_counter()
+        while time.perf_counter() - start < seconds:
+            env.step(actions)
+            calls += 1
+        return calls * n_envs * n_agents / (time.perf_counter() - start)
+
+    return statistics.median(window() for _ in range(repeats))
+
+
 def mpe_simple_spread():
     """The newest ``simple_spread_vN`` module of the installed mpe2 (v3 until 1.1, v4 in 1.2)."""
     import importlib
@@ -186,12 +212,18 @@ def main() -> None:
             f"FormationEnv {scenario:18s} numpy   {rate:10.0f} env-steps/s"
             f"   {rate / mpe:5.2f}x mpe2  (formation_pd: local_views + step)"
         )
+    vmas_rate = vmas_navigation_rate(args.n_envs, 3, args.seconds, args.repeats)  # before JAX
     threefry_rate, _ = batched_rates(args.n_envs, args.seconds, args.repeats, "threefry2x32")
     env_rate, physics_rate = batched_rates(args.n_envs, args.seconds, args.repeats)
     print(f"BatchedFormationEnv training_small x{args.n_envs}  {env_rate:12.0f} agent-steps/s"
           f"  (rbg keys; threefry keys {threefry_rate:.0f}, {env_rate / threefry_rate:.2f}x)")
     print(f"dynamics-only jitted RK4, same vehicles    {physics_rate:12.0f} vehicle-steps/s")
     print(f"batched env / dynamics-only                {env_rate / physics_rate:12.1%}")
+    if vmas_rate is None:
+        print("VMAS navigation: vmas not installed (pip install vmas)")
+    else:
+        print(f"VMAS navigation x{args.n_envs}, 3 agents (torch CPU) {vmas_rate:9.0f} "
+              f"agent-steps/s   batched env {env_rate / vmas_rate:.2f}x VMAS")
 
 
 if __name__ == "__main__":
