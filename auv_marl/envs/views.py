@@ -9,7 +9,7 @@ global state is only available through ``FormationEnv.state()``.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -138,6 +138,96 @@ def _frozen(array) -> np.ndarray:
     return view
 
 
+class HeldMessages(NamedTuple):
+    """Held messages of one channel for every agent, in its in-neighbour slots.
+
+    Slot j of agent i is ``ChannelLinks.padded[i, j]`` (the first ``len(senders[i])`` slots
+    are real, the rest repeat node 0 and are sliced away by ``build_views``).
+    """
+
+    payload: Any  # (N, K, 10) last received message per slot
+    age_steps: Any  # (N, K) steps since each held message was sent (0 where never received)
+    valid: Any  # (N, K) bool, a message has been received in the slot
+
+
+class Views(NamedTuple):
+    """What every agent knows onboard at one step, batched over agents (a pytree).
+
+    The fields of :class:`LocalView` with a leading agent axis (N, in agent order); the
+    vehicle states and applied inputs per group. ``LocalView`` is one agent's slice of it.
+    """
+
+    step: Any  # () step index k
+    t: Any  # () time [s]
+    states: tuple  # per group (n_g, state_dim)
+    applied: tuple  # per group (n_g, input_dim)
+    positions: Any  # (N, 3) [m]
+    headings: Any  # (N,) [rad]
+    leader_position: Any  # (N, 3) leader estimate [m]
+    leader_velocity: Any  # (N, 3) [m/s]
+    leader_heading: Any  # (N,) [rad]
+    leader_known: Any  # (N,) bool
+    offsets: Any  # (N, 3) δ_i(t) for the estimated leader heading [m]
+    desired_position: Any  # (N, 3) leader estimate + δ_i (own z for surface vessels) [m]
+    desired_velocity: Any  # (N, 3) leader velocity estimate + dδ_i/dt [m/s]
+    messages: tuple  # per channel a HeldMessages
+    obstacle_vectors: Any  # (N, k, 3) [m]
+    obstacle_distances: Any  # (N, k) [m]
+    obstacle_valid: Any  # (N, k) bool
+    steps_since_transmit: Any  # (N,) steps
+    observations: Any  # (N, obs_dim) float32
+
+
+def batched_views(
+    spec: CoreSpec,
+    state: core.CoreState,
+    observations: Any,
+    perception: core.Perception | None = None,
+    links: tuple[ChannelLinks, ...] | None = None,
+    xp: Any = np,
+) -> Views:
+    """The :class:`Views` of every agent from the core state (numpy or JAX, jittable).
+
+    ``perception`` and ``links`` may pass precomputed ``core.perceive(spec, state, xp)`` and
+    ``link_tables(spec)``.
+    """
+    if perception is None:
+        perception = core.perceive(spec, state, xp)
+    if links is None:
+        links = link_tables(spec)
+    pos, est = perception.positions, perception.leader
+    t = state.step * spec.dt
+    offsets = perception.offsets
+    ahead = core.formation_offsets(spec, t + spec.dt, est.heading, xp)
+    held = []
+    for ch_state, table in zip(state.channels, links):
+        sent = ch_state.held_send_step[table.receivers, table.padded]
+        got = sent >= 0
+        held.append(HeldMessages(ch_state.held_payload[table.receivers, table.padded],
+                                 xp.where(got, state.step - sent, 0), got))
+    return Views(
+        step=state.step,
+        t=t,
+        states=tuple(state.groups),
+        applied=tuple(state.applied),
+        positions=pos,
+        headings=perception.headings,
+        leader_position=est.position,
+        leader_velocity=est.velocity,
+        leader_heading=est.heading,
+        leader_known=est.known,
+        offsets=offsets,
+        desired_position=xp.where(spec.vertical_weight > 0, est.position + offsets, pos),
+        desired_velocity=est.velocity + (ahead - offsets) / spec.dt,
+        messages=tuple(held),
+        obstacle_vectors=perception.obstacle_vectors,
+        obstacle_distances=perception.obstacle_distances,
+        obstacle_valid=perception.obstacle_valid,
+        steps_since_transmit=xp.minimum(state.step - xp.asarray(state.last_transmit), 2**30),
+        observations=observations,
+    )
+
+
 def build_views(
     spec: CoreSpec,
     state: core.CoreState,
@@ -146,41 +236,22 @@ def build_views(
     perception: core.Perception | None = None,
     links: tuple[ChannelLinks, ...] | None = None,
 ) -> dict[str, LocalView]:
-    """LocalViews of the listed agents (default: all) from the core state (numpy).
+    """LocalViews of the listed agents (default: all): slices of :func:`batched_views` (numpy).
 
-    ``perception`` and ``links`` may pass precomputed ``core.perceive(spec, state, np)`` and
-    ``link_tables(spec)``.
+    Every array of a view is a read-only view of the batched arrays.
     """
-    if perception is None:
-        perception = core.perceive(spec, state, np)
     if links is None:
         links = link_tables(spec)
-    pos, psi, est = perception.positions, perception.headings, perception.leader
-    t = state.step * spec.dt
-    offsets = perception.offsets
-    ahead = core.formation_offsets(spec, t + spec.dt, est.heading, np)
-    offset_rates = (ahead - offsets) / spec.dt
-    desired = _frozen(np.where(spec.vertical_weight > 0, est.position + offsets, pos))
-    desired_velocity = _frozen(est.velocity + offset_rates)
-    observations = _frozen(observations)
-    rel, dist, valid = (
-        perception.obstacle_vectors,
-        perception.obstacle_distances,
-        perception.obstacle_valid,
-    )
-    since = np.minimum(state.step - np.asarray(state.last_transmit), 2**30).tolist()
-    heading, leader_heading = psi.tolist(), est.heading.tolist()
-    known = est.known.tolist()
-    step, t = int(state.step), float(t)
+    views = batched_views(spec, state, observations, perception, links, np)
+    desired, desired_velocity = _frozen(views.desired_position), _frozen(views.desired_velocity)
+    observations = _frozen(views.observations)
+    since = views.steps_since_transmit.tolist()
+    heading, leader_heading = views.headings.tolist(), views.leader_heading.tolist()
+    known = views.leader_known.tolist()
+    step, t = int(state.step), float(views.t)
     wanted = None if agents is None else set(agents)
-    held = []  # per channel: payload (N, k, 10), age (N, k), valid (N, k), every agent at once
-    for ch_state, table in zip(state.channels, links):
-        sent = ch_state.held_send_step[table.receivers, table.padded]
-        got = sent >= 0
-        payload = np.asarray(ch_state.held_payload[table.receivers, table.padded])
-        held.append((_frozen(payload), _frozen(np.where(got, state.step - sent, 0)),
-                     _frozen(got)))
-    views = {}
+    held = [(_frozen(m.payload), _frozen(m.age_steps), _frozen(m.valid)) for m in views.messages]
+    result = {}
     for group, x, applied in zip(spec.groups, state.groups, state.applied):
         x, applied, limit = _frozen(x), _frozen(applied), _frozen(group.input_limit)
         for local, name in enumerate(group.agent_names):
@@ -197,7 +268,7 @@ def build_views(
                     valid=got[i, :k],
                     weights=table.weights[i],
                 )
-            views[name] = LocalView(
+            result[name] = LocalView(
                 agent=name,
                 index=i,
                 model=group.model.name,
@@ -207,20 +278,20 @@ def build_views(
                 state=np.asarray(x[local]),
                 applied=np.asarray(applied[local]),
                 input_limit=limit,
-                position=pos[i],
+                position=views.positions[i],
                 heading=heading[i],
-                leader_position=est.position[i],
-                leader_velocity=est.velocity[i],
+                leader_position=views.leader_position[i],
+                leader_velocity=views.leader_velocity[i],
                 leader_heading=leader_heading[i],
                 leader_known=known[i],
-                offset=offsets[i],
+                offset=views.offsets[i],
                 desired_position=desired[i],
                 desired_velocity=desired_velocity[i],
                 messages=messages,
-                obstacle_vectors=rel[i],
-                obstacle_distances=dist[i],
-                obstacle_valid=valid[i],
+                obstacle_vectors=views.obstacle_vectors[i],
+                obstacle_distances=views.obstacle_distances[i],
+                obstacle_valid=views.obstacle_valid[i],
                 steps_since_transmit=since[i],
                 observation=observations[i],
             )
-    return views
+    return result
