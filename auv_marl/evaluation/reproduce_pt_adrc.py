@@ -27,19 +27,33 @@ Per run it measures (evaluation only reads the true plant):
 :func:`eso_converged`, :func:`inputs_constant`, the paired RMSE comparison, the sweep's
 T_p < 2 T_c) as the number of starts in which it holds; the report prints Fig. 9's claim
 with a status (:func:`claim_status`).
+
+All runs of a reproduction (the three controllers and every sweep case, from every start)
+are one compiled closed loop, :func:`run_cases`: ``jax.jit(jax.vmap(rollout.scan_from))`` in
+float64 of the policies' pure controller (``baselines.pure.PTADRCController``; the runs
+differ in the gains that the variant, T_c and the TD set, traced), each from the numpy env's
+``reset(seed)``. As in the Policy, τ passes through its float32 action, and a failure of its
+checks (``controller.raise_failures``) ends the run there.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
-from auv_marl.baselines.pt_adrc.observers import TDGains
-from auv_marl.baselines.pt_adrc.policy import DEFAULT_TD_SCALE
+from auv_marl import functional
+from auv_marl.baselines.pt_adrc import controller as pt_adrc_controller
+from auv_marl.baselines.pt_adrc.observers import TD_MAX_SUBSTEPS, TDGains
+from auv_marl.baselines.pt_adrc.policy import DEFAULT_TD_SCALE, PTADRCFamily
+from auv_marl.baselines.pt_adrc.utabf import SinusoidalBounds
+from auv_marl.baselines.pt_adrc.virtual_point import virtual_point
+from auv_marl.baselines.pure import PTADRCController
 from auv_marl.evaluation.spread import PerturbedStarts, format_spread, rate, spread
+from auv_marl.rollout import scan_from
 
 SCENARIO = "pt_adrc_spiral_dive"
 CONTROLLERS = ("pt_adrc", "adrc", "fixed_time")
@@ -55,92 +69,206 @@ CLAIM_FRACTION = 0.9  # a claim "holds" when it holds in >= 9 of 10 starts
 DEFAULT_ELL = 2.0  # ℓ of the PT-ADRC policies (docs/baselines/pt_adrc.md)
 
 
-def _true_lumped(env: Any, state: np.ndarray, tau: np.ndarray, t: float) -> np.ndarray:
-    """(n, 3) F = ν̄̇ − M̄⁻¹τ̄ of the true plant (evaluation only)."""
-    group = env.spec_core.groups[0]
-    params = env.episode_params[0]
-    dist = np.broadcast_to(group.disturbance.value(t, np), (group.count, 5))
-    current = np.broadcast_to(env.core_state.current, (group.count, 3))
-    nu_dot = group.model.derivative(state, tau, dist, current, params, np)[:, 5:]
+class _Checked(NamedTuple):
+    """Policy state of :class:`_PolicyLoop`: the controller's and its last step's checks."""
+
+    controller: Any  # pt_adrc.controller.ControllerState
+    ready: Any  # (N,) bool: Diagnostics.ready of the last step (the Policy reports F̂ there)
+    failure: Any  # () int: what the Policy raised at the last step (0 none, 1 UTABF, 2 FxTD)
+
+
+@dataclasses.dataclass(frozen=True)
+class _PolicyLoop(PTADRCController):
+    """The pure PT-ADRC controller on a given ``TeamConfig`` (gains may be traced).
+
+    As the Policy runs it: τ through the Policy's float32 actions, its failure checks kept.
+    """
+
+    cfg: Any = None
+
+    def config(self, spec: Any) -> Any:
+        """The given TeamConfig."""
+        return self.cfg
+
+    def init(self, spec: Any, state: Any, xp: Any) -> _Checked:
+        """No follower started, no check failed."""
+        n = spec.n_followers
+        return _Checked(pt_adrc_controller.initial_state(n, xp), xp.zeros(n, dtype=bool),
+                        xp.asarray(0))
+
+    def act(self, spec: Any, state: Any, policy_state: _Checked, key: Any, xp: Any) -> tuple:
+        """``PTADRCController.act``, keeping ``Diagnostics.ready`` and the failure code."""
+        cfg, s = self.cfg, state.core
+        channel = s.channels[[c.name for c in spec.channels].index("state")]
+        receivers = np.arange(1, spec.n_followers + 1)[:, None]
+        sent = channel.held_send_step[receivers, cfg.senders]
+        onboard = pt_adrc_controller.Onboard(
+            step=s.step, states=xp.concatenate(s.groups, axis=0),
+            applied=xp.concatenate(s.applied, axis=0),
+            payload=channel.held_payload[receivers, cfg.senders],
+            age=xp.where(sent >= 0, s.step - sent, 0), valid=sent >= 0)
+        tau, new, diag = pt_adrc_controller.step(cfg, policy_state.controller, onboard, xp)
+        # controller.raise_failures, for its first failed follower
+        failed = diag.ready & ~(diag.inside & diag.td_finite
+                                & (diag.td_substeps <= TD_MAX_SUBSTEPS))
+        failure = xp.where(xp.any(failed), xp.where(diag.inside[xp.argmax(failed)], 2, 1), 0)
+        limit = xp.asarray(cfg.limit)
+        tau = (tau / limit).astype(xp.float32).astype(tau.dtype) * limit  # float32 actions
+        controls = tuple(tau[g.start:g.start + g.count] for g in spec.groups)
+        return controls, xp.ones(spec.n_followers, dtype=bool), _Checked(new, diag.ready, failure)
+
+
+def _numbers(cfg: Any) -> list[float]:
+    """The TeamConfig numbers that the variant, T_c and the TD set (traced per run)."""
+    g, td = cfg.gains, cfg.td
+    return [g.k_virtual, g.k_command, g.kappa1, g.kappa3, cfg.ads_gain,
+            td.lam1, td.lam2, td.lam3, td.lam4]
+
+
+def _with_numbers(cfg: Any, v: Any) -> Any:
+    replace = dataclasses.replace
+    return replace(cfg, ads_gain=v[4],
+                   gains=replace(cfg.gains, k_virtual=v[0], k_command=v[1], kappa1=v[2],
+                                 kappa3=v[3]),
+                   td=replace(cfg.td, lam1=v[5], lam2=v[6], lam3=v[7], lam4=v[8]))
+
+
+def _compiled(spec: Any, make: Any, numbers: np.ndarray, states: list, n_steps: int,
+              ell: float) -> dict[str, np.ndarray]:
+    """Every run in one ``jax.jit(jax.vmap(rollout.scan_from))``, float64.
+
+    Run r starts from the numpy episode ``states[r]`` with the controller ``make(numbers[r])``;
+    returns per run and step the virtual-point output x_{i,1}, its error, τ, ‖F̂ − F‖ (NaN
+    where the Policy reports no F̂), the CG error, ``finite`` and the failure code.
+    """
+    jax, jnp = functional.jax_namespace()
+    group = spec.groups[0]
     p = group.params_nominal
     inv_m = 1.0 / np.array([p.m11, p.m55, p.m66])
-    return nu_dot[:, [0, 3, 4]] - inv_m * tau
+
+    def record(state, policy_state, obs, reward, info):
+        s = state.core
+        x1 = (virtual_point(s.groups[0], ell, jnp)
+              - spec.formation.offsets(s.step * spec.dt, 0.0, jnp))
+        checked = isinstance(policy_state, _Checked)
+        return {"x": s.groups[0], "tau": s.applied[0], "current": s.current, "x1": x1,
+                "error": jnp.linalg.norm(x1 - s.leader[:3], axis=1),
+                "cg_error": jnp.max(info.terms.formation_error), "finite": info.finite,
+                "f_hat": policy_state.controller.eso.f_hat if checked else jnp.zeros_like(x1),
+                "ready": jnp.all(policy_state.ready) if checked else jnp.asarray(False),
+                "failure": policy_state.failure if checked else jnp.asarray(0)}
+
+    def true_lumped(x, tau, t, current, params):
+        """(n, 3) F = ν̄̇ − M̄⁻¹τ̄ of the true plant at (x, τ, t) (evaluation only)."""
+        dist = jnp.broadcast_to(group.disturbance.value(t, jnp), (group.count, 5))
+        current = jnp.broadcast_to(current, (group.count, 3))
+        nu_dot = group.model.derivative(x, tau, dist, current, params, jnp)[:, 5:]
+        return nu_dot[:, [0, 3, 4]] - inv_m * tau
+
+    def one(v, state):
+        controller = make(v)
+        _, _, out, _ = scan_from(spec, controller, state, controller.init(spec, state, jnp),
+                                 jax.random.PRNGKey(0), n_steps, record)
+        before = jnp.concatenate([state.core.groups[0][None], out.pop("x")[:-1]])
+        f_true = jax.vmap(true_lumped, (0, 0, 0, 0, None))(
+            before, out["tau"], jnp.arange(n_steps) * spec.dt, out.pop("current"),
+            functional.episode_params(spec, state)[0])
+        eso = jnp.max(jnp.linalg.norm(out.pop("f_hat") - f_true, axis=-1), axis=-1)
+        out["eso"] = jnp.where(out.pop("ready"), eso, jnp.nan)
+        return out
+
+    with jax.enable_x64(True):
+        batch = jax.tree_util.tree_map(lambda *xs: jnp.asarray(np.stack(xs)), *states)
+        core = batch.core._replace(step=batch.core.step.astype(jnp.int32),
+                                   last_transmit=batch.core.last_transmit.astype(jnp.int32))
+        out = jax.jit(jax.vmap(one))(jnp.asarray(numbers), batch._replace(core=core))
+        return {k: np.asarray(v) for k, v in out.items()}
 
 
-def run(policy_name: str, steps: int, seed: int = 0, jitter: float = 0.0,
-        overrides: dict | None = None, **params: Any) -> dict[str, Any]:
-    """One closed-loop run; per-step traces of the quantities of the module docstring.
+def _trace(out: dict, r: int, steps: int, bounds: Any, dt: float, limit: np.ndarray,
+           t_c: float | None) -> dict[str, Any]:
+    """The trace of run ``r``, up to a failure of the Policy's checks or a non-finite state."""
+    failure_code, finite = out["failure"][r, :steps], out["finite"][r, :steps]
+    bad = np.flatnonzero((failure_code > 0) | ~finite)
+    end = int(bad[0]) if bad.size else steps
+    failure = ""
+    if bad.size and failure_code[end] == 1:
+        raise ValueError(f"UTABF: an output is outside the bounds (step {end})")
+    if bad.size:
+        failure = ("FloatingPointError: FxTD: non-finite or diverging (step {})" if
+                   failure_code[end] else "numerical failure: non-finite state (step {})"
+                   ).format(end)
+    t = np.arange(1, end + 1) * dt
+    x1 = out["x1"][r, :end]
+    return {"t": t, "error": out["error"][r, :end], "tau": out["tau"][r, :end],
+            "violations": np.sum(np.any(bounds.violated(x1, t[:, None, None]), axis=2), axis=1),
+            "eso": out["eso"][r, :end], "cg_error": out["cg_error"][r, :end],
+            "limit": limit, "failure": failure, "t_c": t_c, "steps": steps}
+
+
+def run_cases(cases: list, starts: PerturbedStarts,
+              overrides: dict | None = None) -> list[list[dict[str, Any]]]:
+    """Closed-loop runs of several cases from every start, in one compiled program.
 
     Args:
-        policy_name: ``pt_adrc``, ``adrc``, ``fixed_time`` (or any registered policy that
-            exposes ``ell``, ``bounds`` and ``diagnostics()``).
-        steps: Control steps (dt = 0.01 s).
-        seed: Episode seed.
-        jitter: Half-width [m] of the uniform perturbation of the followers' initial
-            positions (scenario ``initial_position_jitter``; 0 = the nominal start).
-        overrides: Further scenario overrides for ``make_env`` (e.g. another ``comm`` graph,
-            for diagnostics; None: the scenario as bundled).
-        **params: Policy parameters.
+        cases: ``(controller, params, steps)`` each. ``controller``: ``pt_adrc``, ``adrc``
+            or ``fixed_time`` (the pure controller of that Policy, with Policy parameters
+            ``params``; the cases may differ in the variant, ``t_c`` and ``td`` only), or one
+            case of any pure controller (``baselines.pure``, e.g. a negative control; it is
+            measured with PT-ADRC's default ℓ and bounds).
+        starts: The starts (episode seeds, initial-position jitter).
+        overrides: Further scenario overrides (e.g. another ``comm`` graph, for
+            diagnostics; None: the scenario as bundled).
 
+    Returns:
+        Per case, per start, the trace of the quantities of the module docstring:
+        ``t``, ``error`` (steps, N), ``tau`` (steps, N, 3), ``violations``, ``eso``,
+        ``cg_error`` per step, and ``limit``, ``failure``, ``t_c``, ``steps``.
+
+    Each start is the numpy env's ``reset(seed)`` (``functional.reset`` with the seed's
+    generator); the steps run in JAX float64, their noise (channel delay and loss draws; none
+    in this scenario) from a JAX key, not from that generator.
     """
-    import auv_marl
-    from auv_marl.baselines.policy import make_policy
-    from auv_marl.baselines.pt_adrc import policy as _registered  # noqa: F401
-    from auv_marl.baselines.pt_adrc.utabf import SinusoidalBounds
-    from auv_marl.baselines.pt_adrc.virtual_point import virtual_point
-
-    env = auv_marl.make_env(SCENARIO, **{"max_steps": steps, "initial_position_jitter": jitter,
+    n_max = max(steps for _, _, steps in cases)
+    spec = functional.build(SCENARIO, **{"max_steps": n_max,
+                                         "initial_position_jitter": starts.jitter,
                                          **(overrides or {})})
-    env.reset(seed=seed)
-    policy = make_policy(policy_name, **params)
-    policy.reset(env, seed)
-    # a policy without them (the ``zero`` negative control) is measured like PT-ADRC's defaults
-    ell = getattr(policy, "ell", DEFAULT_ELL)
-    bounds = getattr(policy, "bounds", SinusoidalBounds())
-    spec = env.spec_core
+    states = [functional.reset(spec, np.random.default_rng(s))[0] for s in starts.seeds]
     names = spec.groups[0].agent_names
+    if all(isinstance(c, str) for c, _, _ in cases):
+        families = [PTADRCFamily(variant=c, **params) for c, params, _ in cases]
+        cfgs = [family.team_config(spec) for family in families]
+        if len({repr(_with_numbers(cfg, [0.0] * 9)) for cfg in cfgs}) > 1:
+            raise ValueError("run_cases: the cases may differ in the variant, t_c and td only")
+        for state in states:  # the Policy's reset
+            families[0].check_start(cfgs[0], np.asarray(state.core.groups[0]), 0.0, names)
+        ell, bounds, t_cs = families[0].ell, families[0].bounds, [f.t_c_used for f in families]
+        make = lambda v: _PolicyLoop(cfg=_with_numbers(cfgs[0], v))  # noqa: E731
+        numbers = np.array([_numbers(cfg) for cfg in cfgs])
+    elif len(cases) == 1:
+        ell, bounds, t_cs = DEFAULT_ELL, SinusoidalBounds(), [None]
+        make = lambda v: cases[0][0]  # noqa: E731
+        numbers = np.zeros((1, 1))
+    else:
+        raise ValueError("run_cases: several cases need the PT-ADRC controllers")
+    n = len(states)
+    out = _compiled(spec, make, np.repeat(numbers, n, axis=0), states * len(cases), n_max, ell)
     limit = np.asarray(spec.groups[0].input_limit)
-    trace: dict[str, list] = {k: [] for k in ("t", "error", "tau", "violations", "eso",
-                                              "cg_error")}
-    failure = ""
-    for _ in range(steps):
-        if not env.agents:
-            break
-        views = env.local_views()
-        x_before = np.array(env.core_state.groups[0])
-        t_before = env.core_state.step * spec.dt
-        try:
-            actions = policy.act(views)
-        except FloatingPointError as error:  # e.g. a diverging observer: the run failed
-            failure = f"{type(error).__name__}: {error}"
-            break
-        _, _, _, _, infos = env.step(actions)
-        state = env.core_state
-        tau = np.asarray(state.applied[0])
-        diag = policy.diagnostics() if hasattr(policy, "diagnostics") else {}
-        if all("f_hat" in diag.get(a, {}) for a in names):
-            f_hat = np.array([diag[a]["f_hat"] for a in names])
-            f_true = _true_lumped(env, x_before, tau, t_before)
-            trace["eso"].append(float(np.max(np.linalg.norm(f_hat - f_true, axis=1))))
-        else:
-            trace["eso"].append(math.nan)
-        t = state.step * spec.dt
-        x = np.asarray(state.groups[0])
-        offsets = np.asarray(spec.formation.offsets(t, 0.0, np))
-        x1 = np.array([virtual_point(row, ell) for row in x]) - offsets
-        trace["t"].append(t)
-        trace["error"].append(np.linalg.norm(x1 - state.leader[:3], axis=1))
-        trace["tau"].append(tau)
-        trace["violations"].append(int(np.sum(np.any(bounds.violated(x1, t), axis=1))))
-        trace["cg_error"].append(max(i["formation_error"] for i in infos.values()))
-        if infos and next(iter(infos.values())).get("numerical_failure"):
-            failure = next(iter(infos.values())).get("failure", "numerical failure")
-    out = {k: np.asarray(v) for k, v in trace.items()}
-    out["limit"] = limit
-    out["failure"] = failure
-    out["t_c"] = getattr(policy, "t_c_used", None)
-    out["steps"] = steps
-    return out
+    return [[_trace(out, k * n + j, steps, bounds, spec.dt, limit, t_cs[k]) for j in range(n)]
+            for k, (_, _, steps) in enumerate(cases)]
+
+
+def run_starts(controller: Any, steps: int, starts: PerturbedStarts,
+               overrides: dict | None = None, **params: Any) -> list[dict[str, Any]]:
+    """One controller from every start (:func:`run_cases` of one case): the traces."""
+    return run_cases([(controller, params, steps)], starts, overrides)[0]
+
+
+def run(policy_name: Any, steps: int, seed: int = 0, jitter: float = 0.0,
+        overrides: dict | None = None, **params: Any) -> dict[str, Any]:
+    """One start (episode ``seed``, jitter half-width ``jitter`` [m]): its trace."""
+    return run_starts(policy_name, steps, PerturbedStarts(n=1, jitter=jitter, first_seed=seed),
+                      overrides, **params)[0]
 
 
 def settling_time(t: np.ndarray, error: np.ndarray, threshold: float = THRESHOLD) -> float | None:
@@ -283,17 +411,21 @@ def reproduce(quick: bool = False, plots_dir: str | None = None, seed: int = 0,
     steps = 200 if quick else COMPARISON_STEPS
     t_c = 6.0
     t_p = math.sqrt(2.0) * t_c
-    per: dict[str, list[dict]] = {name: [] for name in CONTROLLERS}
-    first_traces: dict[str, Any] = {}
-    reuse: list[Any] = []
-    for s in seeds:
-        for name in CONTROLLERS:
-            tr = run(name, steps, s, jitter=starts.jitter)
-            per[name].append(summarize(tr, t_p))
-            if s == seeds[0]:
-                first_traces[name] = tr
-            if name == "pt_adrc":
-                reuse.append(tr)
+    sweeps = [(key, scale, tc, 200 if quick else sweep_steps(tc))
+              for key, scale in (("t_c_sweep", 1.0), ("t_c_sweep_fast_td", FAST_TD_SCALE))
+              for tc in SWEEP]
+
+    def reused(scale: float, tc: float, n_steps: int) -> bool:
+        """The comparison's pt_adrc run is this sweep case, only longer."""
+        return scale == DEFAULT_TD_SCALE and tc == t_c and not quick and n_steps <= steps
+
+    cases = [(name, {}, steps) for name in CONTROLLERS] + [
+        ("pt_adrc", {"t_c": tc, "td": TDGains().time_scaled(scale)}, n_steps)
+        for _, scale, tc, n_steps in sweeps if not reused(scale, tc, n_steps)]
+    traces = iter(run_cases(cases, starts))
+    comparison = {name: next(traces) for name in CONTROLLERS}
+    per = {name: [summarize(tr, t_p) for tr in trs] for name, trs in comparison.items()}
+    first_traces = {name: trs[0] for name, trs in comparison.items()}
     result: dict[str, Any] = {
         "scenario": SCENARIO, "quick": quick, "seed": seeds[0], "T_c": t_c, "T_p": t_p,
         "threshold": THRESHOLD, "steps": steps,
@@ -321,34 +453,22 @@ def reproduce(quick: bool = False, plots_dir: str | None = None, seed: int = 0,
             [a["rmse_after_tp"] is not None and b["rmse_after_tp"] is not None
              and a["rmse_after_tp"] < b["rmse_after_tp"] for a, b in pairs])}
     result["rates"]["settles_within_2Tc"] = {}
-    for key, scale in (("t_c_sweep", 1.0), ("t_c_sweep_fast_td", FAST_TD_SCALE)):
-        sweep = {}
-        for tc in SWEEP:
-            n_steps = 200 if quick else sweep_steps(tc)
-            case = f"{key}:{tc:g}"
-            rows = []
-            for k, s in enumerate(seeds):
-                if scale == DEFAULT_TD_SCALE and tc == t_c and not quick and n_steps <= steps:
-                    tr = reuse[k]  # the comparison run is this case, only longer
-                else:
-                    tr = run("pt_adrc", n_steps, s, jitter=starts.jitter, t_c=tc,
-                             td=TDGains().time_scaled(scale))
-                rows.append(summarize(tr, math.sqrt(2.0) * tc))
-            settle = spread([r["settling_time_s"] for r in rows])
-            within = rate([settles_within(r, 2 * tc) for r in rows])
-            for fig in HEADLINE_FIGURES:
-                result["spread"].setdefault(f"sweep_{fig}", {})[case] = spread(
-                    [r[fig] for r in rows])
-            result["rates"]["settles_within_2Tc"][case] = within
-            sweep[str(tc)] = {"T_c": tc, "td_time_scale": scale,
-                              "settling_time_s": settle["median"], "bound_2Tc": 2 * tc,
-                              "within_bound": within["fraction"] >= CLAIM_FRACTION,
-                              "within_bound_rate": within,
-                              "max_abs_tau": max(r["max_abs_tau"] for r in rows),
-                              "constraint_violations": sum(r["constraint_violations"]
-                                                           for r in rows),
-                              "horizon_s": n_steps * 0.01}
-        result[key] = sweep
+    for key, scale, tc, n_steps in sweeps:
+        case = f"{key}:{tc:g}"
+        trs = comparison["pt_adrc"] if reused(scale, tc, n_steps) else next(traces)
+        rows = [summarize(tr, math.sqrt(2.0) * tc) for tr in trs]
+        settle = spread([r["settling_time_s"] for r in rows])
+        within = rate([settles_within(r, 2 * tc) for r in rows])
+        for fig in HEADLINE_FIGURES:
+            result["spread"].setdefault(f"sweep_{fig}", {})[case] = spread(
+                [r[fig] for r in rows])
+        result["rates"]["settles_within_2Tc"][case] = within
+        result.setdefault(key, {})[str(tc)] = {
+            "T_c": tc, "td_time_scale": scale, "settling_time_s": settle["median"],
+            "bound_2Tc": 2 * tc, "within_bound": within["fraction"] >= CLAIM_FRACTION,
+            "within_bound_rate": within, "max_abs_tau": max(r["max_abs_tau"] for r in rows),
+            "constraint_violations": sum(r["constraint_violations"] for r in rows),
+            "horizon_s": n_steps * 0.01}
     if plots_dir is not None:
         _plots(first_traces, t_p, plots_dir)
     return json.loads(json.dumps(result))

@@ -21,13 +21,22 @@ import pytest
 import auv_marl
 from auv_marl.baselines.policy import make_policy
 from auv_marl.baselines.pt_adrc import policy as _registered  # noqa: F401
+from auv_marl.baselines.pt_adrc.observers import TDGains
+from auv_marl.baselines.pt_adrc.utabf import SinusoidalBounds
+from auv_marl.baselines.pt_adrc.virtual_point import virtual_point
 from auv_marl.evaluation.reproduce_pt_adrc import (
     COMPARISON_STEPS,
+    CONTROLLERS,
     FAST_TD_SCALE,
+    HEADLINE_FIGURES,
     constraints_kept,
     error_below_after_tp,
     eso_converged,
+    format_report,
+    reproduce,
     run,
+    run_cases,
+    run_starts,
     settles_within,
     summarize,
     sweep_steps,
@@ -41,9 +50,21 @@ STARTS = PerturbedStarts(n=10, jitter=1e-6)
 MIN_HOLDS = 9  # of 10 (see the module docstring)
 
 
-def _summaries(policy: str, steps: int = STEPS, t_p: float = T_P, **params) -> list[dict]:
-    return [summarize(run(policy, steps, seed=s, jitter=STARTS.jitter, **params), t_p)
-            for s in STARTS.seeds]
+def _summaries(controller, steps: int = STEPS, t_p: float = T_P, **params) -> list[dict]:
+    return [summarize(trace, t_p) for trace in run_starts(controller, steps, STARTS, **params)]
+
+
+class _Zero:
+    """The pure controller τ ≡ 0 (negative control)."""
+
+    name = "zero"
+
+    def init(self, spec, state, xp):
+        return ()
+
+    def act(self, spec, state, policy_state, key, xp):
+        controls = tuple(xp.zeros((g.count, g.model.input_dim)) for g in spec.groups)
+        return controls, xp.ones(spec.n_followers, dtype=bool), policy_state
 
 
 @pytest.fixture(scope="module")
@@ -54,7 +75,7 @@ def pt_runs():
 @pytest.fixture(scope="module")
 def zero_runs():
     """The same measurement with τ ≡ 0 (measured with PT-ADRC's ℓ and output bounds)."""
-    return _summaries("zero")
+    return _summaries(_Zero())
 
 
 def _rate(summaries, claim) -> dict:
@@ -83,9 +104,28 @@ def test_output_constraints_never_violated(pt_runs, zero_runs):
     assert all(s["constraint_violations"] == 0 for s in pt_runs)  # the tube itself: all starts
 
 
-def test_counter_detects_a_point_outside_the_tube():
-    from auv_marl.baselines.pt_adrc.utabf import SinusoidalBounds
+def test_compiled_run_is_the_policy_on_the_env():
+    """The compiled loop (jitted float64 pure controller) flies the ``pt_adrc`` Policy's
+    FormationEnv episode: the same τ and virtual-point error per step, up to the last bits of
+    the JAX math (150 steps: the saturated start, the unpinned followers' late start)."""
+    steps, seed = 150, 3
+    trace = run("pt_adrc", steps, seed=seed, jitter=STARTS.jitter)
+    env = auv_marl.make_env("pt_adrc_spiral_dive", initial_position_jitter=STARTS.jitter)
+    env.reset(seed=seed)
+    policy = make_policy("pt_adrc")
+    policy.reset(env, seed)
+    for k in range(steps):
+        env.step(policy.act(env.local_views()))
+        state = env.core_state
+        x1 = virtual_point(state.groups[0], policy.ell) - env.spec_core.formation.offsets(
+            trace["t"][k], 0.0)
+        np.testing.assert_allclose(trace["tau"][k], state.applied[0], rtol=0, atol=1e-9)
+        np.testing.assert_allclose(trace["error"][k], np.linalg.norm(
+            x1 - state.leader[:3], axis=1), rtol=0, atol=1e-9)
+    assert trace["t"][-1] == steps * env.spec_core.dt and not trace["failure"]
 
+
+def test_counter_detects_a_point_outside_the_tube():
     bounds = SinusoidalBounds()
     lower, upper = bounds.interval(5.0)
     assert np.all(bounds.violated(np.array([upper + 0.01]), 5.0))
@@ -135,9 +175,9 @@ def test_proposed_more_accurate_than_comparators():
     margin (docs/baselines/pt_adrc.md: ≈ 1.3× against ADRC in 10 of 10 starts, ≈ 1.1×
     against fixed-time in 8 of 10), so the levels are per comparator: at the measured
     rates the chance of falling below them is ≈ 1 %."""
-    pt = _summaries("pt_adrc", COMPARISON_STEPS)
-    for name, least in (("adrc", 7), ("fixed_time", 5)):
-        other = _summaries(name, COMPARISON_STEPS)
+    runs = run_cases([(name, {}, COMPARISON_STEPS) for name in CONTROLLERS], STARTS)
+    pt, *others = ([summarize(trace, T_P) for trace in traces] for traces in runs)
+    for name, other, least in zip(CONTROLLERS[1:], others, (7, 5)):
         better = rate([a["rmse_after_tp"] < b["rmse_after_tp"] for a, b in zip(pt, other)])
         assert better["holds"] >= least, (name, better)
 
@@ -145,8 +185,6 @@ def test_proposed_more_accurate_than_comparators():
 @pytest.mark.slow
 def test_settling_within_2tc_at_tc_12_with_a_fast_enough_td():
     """Theorem 1's T_p < 2T_c for T_c = 12 once T_td < T_p (Remark 5: the FxTD ×4)."""
-    from auv_marl.baselines.pt_adrc.observers import TDGains
-
     t_c = 12.0
     rows = _summaries("pt_adrc", sweep_steps(t_c), math.sqrt(2.0) * t_c, t_c=t_c,
                       td=TDGains().time_scaled(FAST_TD_SCALE))
@@ -162,8 +200,6 @@ def test_tc_3_bound_is_not_met_under_saturation():
     actuators cannot follow; with k doubled the last agents of the chain stay in a saturated
     surge limit cycle past 6 s (docs/baselines/pt_adrc.md). Asserted: it settles before 2T_c
     in fewer than half of the starts, but it does settle within the 12 s run in ≥ 9 of 10."""
-    from auv_marl.baselines.pt_adrc.observers import TDGains
-
     t_c = 3.0
     rows = _summaries("pt_adrc", sweep_steps(t_c), math.sqrt(2.0) * t_c, t_c=t_c,
                       td=TDGains().time_scaled(FAST_TD_SCALE))
@@ -176,8 +212,6 @@ def test_tc_3_bound_is_not_met_under_saturation():
 
 @pytest.mark.slow
 def test_reproduce_reports_spread_and_rates_per_start():
-    from auv_marl.evaluation.reproduce_pt_adrc import HEADLINE_FIGURES, format_report, reproduce
-
     result = reproduce(quick=True, starts=PerturbedStarts(n=2, jitter=1e-6, first_seed=3))
     assert result["starts"]["seeds"] == [3, 4]
     for figure in HEADLINE_FIGURES:
