@@ -564,3 +564,66 @@ def format_report(result: dict) -> str:
                          f"{str(r['holds']) + '/' + str(r['n']):>9}{row['max_abs_tau']:>10.4g}"
                          f"{row['constraint_violations']:>12}{row['horizon_s']:>12.3g}")
     return "\n".join(lines)
+
+
+ROBUSTNESS_CASES = {
+    "default (ell 2 m, margins 0.5 m, chain)": ({}, None),
+    "ell 1 m": ({"ell": 1.0}, None),
+    "ell 3 m": ({"ell": 3.0}, None),
+    "margins 0.25 m": ({"bounds": SinusoidalBounds(margin_lower=(0.25,) * 3,
+                                                   margin_upper=(0.25,) * 3)}, None),
+    "margins 1 m": ({"bounds": SinusoidalBounds(margin_lower=(1.0,) * 3,
+                                                margin_upper=(1.0,) * 3)}, None),
+    "star graph": ({}, {"comm.channels[0].graph": {"type": "star"}}),
+}
+"""Robustness table rows: ``pt_adrc`` Policy parameters and scenario overrides per row."""
+ROBUSTNESS_FIGURES = ("settling_time_s", "rmse_after_tp", "max_error_after_tp",
+                      "constraint_violations")
+
+
+def robustness(starts: PerturbedStarts | None = None) -> dict[str, Any]:
+    """``pt_adrc`` settling time and accuracy after T_p per :data:`ROBUSTNESS_CASES` row.
+
+    Each row is its own compiled run of every start (ℓ, the UTABF margins and the graph are
+    compile-time structure); T_c = 6 s, T_p = 6√2 s, 20 s runs. Returns, per row, the spread of
+    each of :data:`ROBUSTNESS_FIGURES` and the rate of settling within T_p.
+    """
+    starts = _starts(starts, False, 0)
+    t_p = math.sqrt(2.0) * 6.0
+    rows = {}
+    for label, (params, overrides) in ROBUSTNESS_CASES.items():
+        (traces,) = run_cases([("pt_adrc", params, COMPARISON_STEPS)], starts, overrides)
+        summaries = [summarize(trace, t_p) for trace in traces]
+        rows[label] = {fig: spread([s[fig] for s in summaries]) for fig in ROBUSTNESS_FIGURES}
+        rows[label]["settles_within_T_p"] = rate([settles_within(s, t_p) for s in summaries])
+    return {"starts": {"n": starts.n, "jitter": starts.jitter, "seeds": list(starts.seeds)},
+            "T_p": t_p, "rows": rows}
+
+
+def format_robustness(result: dict[str, Any]) -> str:
+    """The robustness table: median [min–max] over the starts, settled within T_p count."""
+    st = result["starts"]
+    lines = [f"PT-ADRC robustness, {st['n']} starts (seeds {st['seeds'][0]}–{st['seeds'][-1]}, "
+             f"jitter {st['jitter']:g} m), T_p = {result['T_p']:.3f} s",
+             f"{'case':42s}{'settling [s]':>26}{'< T_p':>8}{'RMSE after T_p [m]':>30}"
+             f"{'max error after T_p [m]':>30}{'violations':>12}"]
+    for label, row in result["rows"].items():
+        r = row["settles_within_T_p"]
+        lines.append(f"{label:42s}{format_spread(row['settling_time_s'], '.3g'):>26}"
+                     f"{str(r['holds']) + '/' + str(r['n']):>8}"
+                     f"{format_spread(row['rmse_after_tp'], '.3g'):>30}"
+                     f"{format_spread(row['max_error_after_tp'], '.3g'):>30}"
+                     f"{row['constraint_violations']['max']:>12.0f}")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    import argparse
+
+    parser = argparse.ArgumentParser(description="PT-ADRC robustness table ([PT-ADRC])")
+    parser.add_argument("--robustness", action="store_true", required=True)
+    parser.add_argument("--starts", type=int, default=10)
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args()
+    table = robustness(PerturbedStarts(n=args.starts))
+    print(json.dumps(table, sort_keys=True) if args.json else format_robustness(table))
