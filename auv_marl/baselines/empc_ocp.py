@@ -22,7 +22,8 @@ Cost (eq. 14–16, discretised with the rectangle rule; k = 1 … N):
         + w_r Σ_o a_o max(0, m_o − c_o(p_k))² ] T_p                          (obstacle term)
   + Σ_{k<N} w_s ‖U_k − u^d_k‖² T_p + w_du ‖U_0 − u_prev‖² T_p               (‖u^e‖²_S)
   + w_z (‖p_N − p^d_N‖² + Σ_j a_j ‖p_N − p̂_{j,N} − d_ij‖²)                   (g_i, Z)
-  + Σ_k w_ξ (ξ_k + ξ_k²)                                                      (tube slacks).
+  + Σ_k w_ξ (ξ_k + ξ_k²)                                                      (tube slacks)
+  + Σ_{k<N} w_e k_c atan(1.5 ‖U_k‖² / k_c) T_p       (economic term of [LYAP-OPT], off: w_e = 0).
 Reconstruction: the printed obstacle term ‖p_io‖²_R would *reward* closeness to an obstacle;
 we read it as a repulsive penalty active within margin m_o of the constraint boundary.
 The input-rate term w_du (our addition) is the "no speed jump" objective of contribution (2)
@@ -88,6 +89,8 @@ class OCPWeights:
     input_rate: float = 2.0  # w_du
     terminal: float = 20.0  # w_z
     slack: float = 1e3  # w_ξ
+    energy: float = 0.0  # w_e of the economic term w_e·l_e(U), l_e = k_c atan(1.5‖U‖²/k_c)
+    energy_kc: float = 1.0  # k_c of l_e ([LYAP-OPT], "economic MPC")
 
 
 @dataclass(frozen=True)
@@ -208,6 +211,9 @@ class FollowerOCP:
                 uk = v[:nu]
                 ue = uk - b["u_des"][:, k]
                 cost = cost + layout.dt * w.input * ca.dot(ue, ue)
+                if w.energy > 0:  # economic MPC: a bounded, saturating energy price
+                    cost = cost + layout.dt * w.energy * w.energy_kc * ca.atan(
+                        1.5 * ca.dot(uk, uk) / w.energy_kc)
                 if k == 0:
                     du = uk - b["u_prev"]
                     cost = cost + layout.dt * w.input_rate * ca.dot(du, du)

@@ -190,6 +190,20 @@ def ps_run(policy_name: str, seed: int, jitter: float, steps: int | None = None)
 
 PS_CASES = ("point_stabilization", "zero")
 
+ECONOMIC_WEIGHTS = {"mpc": {}, "economic mpc (w_e 5, k_c 10)": {"energy": 5.0,
+                                                                 "energy_kc": 10.0}}
+"""Economic MPC runs: MPC on scenario A without and with the energy term of the OCP."""
+
+
+def economic_run(weights: dict, seed: int, jitter: float, steps: int | None = None) -> dict:
+    """One MPC run of ``empc_obstacle_free`` with OCP ``weights``; effort and accuracy."""
+    env = auv_marl.make_env("empc_obstacle_free", initial_position_jitter=jitter)
+    m = run_episode(env, make_policy("mpc", weights=weights), seed=seed, steps=steps)
+    return {"control_effort": m["control_effort"],
+            "path_length": float(sum(m["path_length"].values())),
+            "formation_rmse": m["formation_rmse"],
+            "final_formation_error": m["final_formation_error"]}
+
 
 def claims(per_start: dict[str, dict[str, list[dict]]]) -> dict[str, dict]:
     """Claim rates over the starts (``spread.rate``); paired per start where runs are compared.
@@ -211,7 +225,10 @@ def claims(per_start: dict[str, dict[str, list[dict]]]) -> dict[str, dict]:
     * ``point_stabilization_converges``: the final position error is below
       ``POINT_TOLERANCE_M``; ``lyapunov_nonincreasing``: V never grows by more than
       ``V_INCREASE_TOLERANCE`` · V(0) in a step; ``zero_input_stays_away``: the zero control
-      ends farther than 1 m from the target (the claim depends on the law).
+      ends farther than 1 m from the target (the claim depends on the law);
+    * ``economic_term_saves_effort`` / ``economic_term_costs_accuracy``: in the same start,
+      MPC with the energy term uses less control effort / ends with a larger formation error
+      than without it (the economic trade-off).
     """
     c, p, ly = per_start["clf_cbf"], per_start["path_following"], per_start["lyapunov"]
     n = len(next(iter(c.values())))
@@ -265,6 +282,12 @@ def claims(per_start: dict[str, dict[str, list[dict]]]) -> dict[str, dict]:
     out["lyapunov_nonincreasing"] = rate([
         r["largest_V_increase_rel"] <= V_INCREASE_TOLERANCE for r in ps["point_stabilization"]])
     out["zero_input_stays_away"] = rate([r["final_position_error"] > 1.0 for r in ps["zero"]])
+    econ = list(per_start["economic_mpc"].values())
+    out["economic_term_saves_effort"] = rate([
+        e["control_effort"] < m["control_effort"] for m, e in zip(econ[0], econ[1])])
+    out["economic_term_costs_accuracy"] = rate([
+        e["final_formation_error"] > m["final_formation_error"]
+        for m, e in zip(econ[0], econ[1])])
     return out
 
 
@@ -293,6 +316,8 @@ def reproduce(quick: bool = False, plots_dir: str | None = None, seed: int = 0,
                      for disturbed, deltas in LYAP_DELTAS.items() for d in deltas},
         "point_stabilization": {name: [ps_run(name, s, jitter, 300 if quick else None)
                                        for s in seeds] for name in PS_CASES},
+        "economic_mpc": {label: [economic_run(weights, s, jitter, 80 if quick else None)
+                                 for s in seeds] for label, weights in ECONOMIC_WEIGHTS.items()},
     }
     return summarize(per_start, starts)
 
@@ -328,6 +353,8 @@ _SHOWN = {
                  "point_error_last_half", "final_formation_error_true_max"),
     "point_stabilization": ("final_position_error", "final_heading_error",
                             "largest_V_increase_rel", "V_final_rel", "saturated_fraction"),
+    "economic_mpc": ("control_effort", "path_length", "formation_rmse",
+                     "final_formation_error"),
 }
 
 
@@ -365,5 +392,8 @@ def format_report(result: dict) -> str:
         _table("Point stabilization, point_stabilization_auv5 (errors [m, rad], V relative "
                "to V(0))", result["point_stabilization"], _SHOWN["point_stabilization"],
                result["spread"]),
+        _table("Economic MPC, empc_obstacle_free (effort: mean of the squared normalized "
+               "inputs; lengths and errors [m])", result["economic_mpc"],
+               _SHOWN["economic_mpc"], result["spread"]),
         "\n".join(claims_text),
     ])
