@@ -78,13 +78,11 @@ def cbf_run(policy_name: str, params: dict, seed: int, jitter: float,
     ``final_goal_distance``: max over followers of the final distance.
     """
     env = auv_marl.make_env("empc_obstacles", initial_position_jitter=jitter)
-    record: dict = {}
     env.reset(seed=seed)
     start = np.asarray(core.positions(env.spec_core, env.core_state, np))
-    m = run_episode(env, make_policy(policy_name, **params), seed=seed, steps=steps,
-                    record=record)
+    m = run_episode(env, make_policy(policy_name, **params), seed=seed, steps=steps)
     goal = np.array([GOALS[a] for a in env.possible_agents])
-    final = np.asarray(record["positions"][-1])
+    final = np.asarray(core.positions(env.spec_core, env.core_state, np))
     st = m["policy_stats"]
     return {
         "collisions": m["collisions"], "min_obstacle_clearance": m["min_clearance"],
