@@ -23,6 +23,7 @@ import numpy as np
 from auv_marl.config import ConfigError
 from auv_marl.evaluation.spread import PerturbedStarts
 from auv_marl.rollout import FrameRecorder, TrajectoryRecorder, run_episode
+from auv_marl.scenario import parse_override
 
 REPRODUCTIONS = {
     "empc": "auv_marl.evaluation.reproduce_empc",
@@ -210,6 +211,10 @@ def _build_parser() -> argparse.ArgumentParser:
     roll.add_argument("--video", type=_output_path, default=None,
                       help="write an animated GIF here")
     roll.add_argument("--json", action="store_true", help="print one JSON object")
+    roll.add_argument("--set", dest="overrides", action="append", default=[],
+                      metavar="PATH=VALUE", type=_override,
+                      help="scenario override, repeatable, VALUE as YAML "
+                      "(e.g. --set comm.channels[0].loss.p=0.2 --set team[0].count=4)")
     rep = sub.add_parser("reproduce", help="reproduce a paper's results and print its tables")
     rep.add_argument("paper", choices=available_reproductions())
     rep.add_argument("--json", action="store_true", help="print one JSON object")
@@ -293,7 +298,8 @@ def _run(args: argparse.Namespace) -> int:
 
     if args.steps is not None and args.steps < 1:
         raise UsageError(f"--steps must be >= 1, got {args.steps}")
-    env = auv_marl.make_env(args.scenario, render_mode="rgb_array" if args.video else None)
+    env = auv_marl.make_env(args.scenario, render_mode="rgb_array" if args.video else None,
+                            **dict(args.overrides))
     seed = env.scenario.seed if args.seed is None else args.seed
     policy = make_policy(args.policy)
     _check_policy_fits(env, policy, seed, f"policy {args.policy!r}")
@@ -394,6 +400,14 @@ def _evaluate(args: argparse.Namespace) -> int:
         pareto_plot(result, args.plot)
     print(json.dumps(_jsonable(result), sort_keys=True) if args.json else format_table(result))
     return 0
+
+
+def _override(text: str) -> tuple[str, Any]:
+    """``--set PATH=VALUE`` → ``(path, value)`` (argparse type; errors exit 2 in one line)."""
+    try:
+        return parse_override(text)
+    except ConfigError as error:
+        raise argparse.ArgumentTypeError(str(error)) from error
 
 
 def _note(message: str) -> None:

@@ -112,3 +112,13 @@ def test_reproduce_says_what_it_runs_on_stderr_and_keeps_stdout_json(monkeypatch
     out, err = capsys.readouterr()
     assert json.loads(out) == {"figure": 1.5} and seen["starts"] == 2
     assert "reproduce lmi: 2 perturbed start(s) per figure (quick)" in err
+
+
+def test_rollout_set_overrides_the_scenario(tmp_path):
+    """``--set PATH=VALUE`` (repeatable) reaches the scenario: four followers, not three."""
+    result = _cli("rollout", "training_small", "--policy", "zero", "--steps", "5", "--json",
+                  "--set", "team[0].count=4", "--set", "comm.channels[0].loss.p=0.5",
+                  cwd=tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert sorted(json.loads(result.stdout)["path_length"]) == [
+        "auv_1", "auv_2", "auv_3", "auv_4"]

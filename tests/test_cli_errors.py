@@ -17,6 +17,9 @@ CASES = {
         (["rollout", "training_small", "--plot", "."], "is a directory"),
         (["rollout", "training_small", "--video", "/nonexistent/run.gif"], "does not exist"),
         (["rollout", "training_small", "--max_steps", "3"], "unrecognized arguments"),
+        (["rollout", "training_small", "--set", "bogus=1"], "scenario has no field 'bogus'"),
+        (["rollout", "training_small", "--set", "noequals"], "expected PATH=VALUE"),
+        (["rollout", "training_small", "--set", "team[7].count=2"], "team[7]"),
     ],
     "evaluate": [
         (["evaluate", "nosuch"], "not a bundled scenario"),
