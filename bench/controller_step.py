@@ -7,11 +7,12 @@ and move with the machine's load):
    steps, for each controller with the jitted JAX step (``backend="jax"``, the default)
    and the numpy reference; next to ``env.step`` and ``env.local_views()`` of the same run
    (DRPSC family on ``drpsc_auv_usv``; PT-ADRC on ``pt_adrc_spiral_dive``).
-2. Inside the jitted closed loop (``baselines.drpsc.fast_loop``, what ``auv-marl reproduce
-   drpsc`` runs): wall time per closed-loop step (controller + plant + networks, 5 agents)
-   over ``--loop-steps`` steps, median of ``--repeats`` runs, and the same loop with the
-   controller's output replaced by zeros (plant + networks only); their difference / 5 is
-   the controller's per-agent step.
+2. Inside the jitted closed loop (``reproduce_drpsc.make_runner``: ``rollout.scan_from``
+   with the pure DRPSC controller, what ``auv-marl reproduce drpsc`` runs): wall time per
+   closed-loop step (controller + plant + networks, 5 agents) over ``--loop-steps`` steps,
+   median of ``--repeats`` runs, and the same loop with the controller's output replaced
+   by zeros (plant + networks only); their difference / 5 is the controller's per-agent
+   step.
 
 Usage: python bench/controller_step.py [--steps 300] [--loop-steps 5000] [--repeats 3]
        [--no-loop]
@@ -28,7 +29,10 @@ import numpy as np
 import auv_marl
 import auv_marl.baselines.drpsc  # noqa: F401
 import auv_marl.baselines.pt_adrc  # noqa: F401
+from auv_marl import functional
+from auv_marl.baselines.drpsc.policy import team_controller
 from auv_marl.baselines.policy import make_policy
+from auv_marl.evaluation import reproduce_drpsc
 
 DRPSC_FAMILY = ("drpsc", "ftsmc", "smc")
 
@@ -65,14 +69,9 @@ def time_policy(name: str, scenario: str, steps: int, **kwargs) -> list[str]:
 
 def time_loop(law: str, trigger: str, steps: int, repeats: int) -> tuple[float, float]:
     """(s per closed-loop step, s per plant-only step) of the jitted loop, medians."""
-    import jax
-
-    from auv_marl.baselines.drpsc import fast_loop
-    from auv_marl.baselines.drpsc.policy import team_controller
-
+    jax, _ = functional.jax_namespace()
     env = auv_marl.make_env("drpsc_auv_usv", max_steps=steps)
     team = team_controller(env.spec_core, law, trigger)
-    env.reset(seed=0)
     out = []
     for zero in (False, True):
         if zero:  # same loop, controller output replaced by zeros (plant + networks only)
@@ -80,11 +79,8 @@ def time_loop(law: str, trigger: str, steps: int, repeats: int) -> tuple[float, 
                 xp.zeros_like(t.held) for t in state.trigger)
             team.step = lambda state, *args, **kw: state
         with jax.enable_x64(True):
-            run = fast_loop.make_runner(team, steps)
-            args = (fast_loop.to_device(env.core_state), fast_loop.to_device(env.episode_params),
-                    fast_loop.to_device(team.init(fast_loop.initial_leader(team.spec,
-                                                                           env.core_state))),
-                    jax.numpy.asarray(1.0), jax.random.PRNGKey(0))
+            run = reproduce_drpsc.make_runner(team, steps)
+            args = reproduce_drpsc.start_carry(team, env.spec_core, reproduce_drpsc.Start(0))
             compiled = run.lower(*args).compile()
             walls = []
             for _ in range(repeats):

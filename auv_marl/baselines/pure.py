@@ -28,7 +28,7 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 
 from auv_marl import functional
-from auv_marl.baselines.drpsc.fast_loop import held_leader
+from auv_marl.baselines.drpsc.observer import held_leader
 from auv_marl.baselines.drpsc.policy import check_scenario, team_controller
 from auv_marl.baselines.formation_pd import kinematic_formation_controls
 from auv_marl.baselines.pt_adrc import controller as pt_adrc_controller
@@ -94,16 +94,21 @@ class DRPSCController:
     Attributes:
         law: ``"drpsc"``, ``"ftsmc"`` or ``"smc"``.
         trigger: ``"memory"`` (METM) or ``"relative"`` (memoryless relative + absolute).
+        team: A ``TeamController`` to run on every spec of its scenario (e.g. one with
+            other gains or triggers); default: ``team_controller(spec, law, trigger)``.
 
     """
 
     law: str = "drpsc"
     trigger: str = "memory"
     name: str = "drpsc"
+    team: Any = field(default=None, compare=False, repr=False)
     _controllers: dict = field(default_factory=dict, compare=False, repr=False)
 
     def controller(self, spec: Any):
-        """The ``TeamController`` of ``spec`` (built once per spec)."""
+        """The ``TeamController`` of ``spec`` (``team``, else built once per spec)."""
+        if self.team is not None:
+            return self.team
         if id(spec) not in self._controllers:
             check_scenario(spec, self.name)
             self._controllers.clear()
@@ -123,18 +128,23 @@ class DRPSCController:
                 observer=policy_state.observer._replace(estimate=estimate))
         return policy_state
 
-    def act(self, spec: Any, state: functional.EnvState, policy_state: Any, key: Any,
-            xp: Any) -> tuple:
-        """Held actuator commands of every follower; transmit off."""
+    def fractions(self, spec: Any, state: functional.EnvState, policy_state: Any, key: Any,
+                  xp: Any) -> tuple:
+        """``(held commands per group as fractions of the input limits, new policy state)``."""
         controller = self.controller(spec)
         random, _ = functional.random_and_namespace(key)
         leader, valid = held_leader(spec, state.core, xp)
         policy_state = controller.step(
             policy_state, state.core.step, core.positions(spec, state.core, xp), leader, valid,
             state.core.groups, sample_channel_noise(random, spec.n_followers + 1), xp)
-        controls = tuple(
-            fraction * xp.asarray(group.input_limit)
-            for fraction, group in zip(controller.actions(policy_state, xp), spec.groups))
+        return controller.actions(policy_state, xp), policy_state
+
+    def act(self, spec: Any, state: functional.EnvState, policy_state: Any, key: Any,
+            xp: Any) -> tuple:
+        """Held actuator commands of every follower; transmit off."""
+        fractions, policy_state = self.fractions(spec, state, policy_state, key, xp)
+        controls = tuple(fraction * xp.asarray(group.input_limit)
+                         for fraction, group in zip(fractions, spec.groups))
         return controls, xp.zeros(spec.n_followers, dtype=bool), policy_state
 
 

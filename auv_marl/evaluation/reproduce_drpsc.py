@@ -12,10 +12,10 @@ inputs, RMSE of the tracking errors and its growth ×1 → ×5 (Table 4), per co
 the transmissions, their share of the samples and the minimum inter-event time (Table 5),
 and the PTSO estimation error at T_ob.
 
-Each controller's starts × levels run side by side in one compiled closed loop
-(``baselines.drpsc.fast_loop.simulate_batch``: the policy's pure controller step and the
-env's pure transition in a jitted, vmapped ``lax.scan``; checked against FormationEnv +
-policy by the tests); the three controllers go to a process pool.
+Each controller's starts × levels run in the closed-loop engine (:func:`simulate_batch`:
+``rollout.scan_from`` with the pure ``DRPSCController`` and the functional env step, jitted,
+side by side under ``vmap`` or one after another; checked against FormationEnv + the
+``drpsc`` Policy by the tests); the three controllers go to a process pool.
 
 Errors (evaluation only, against the *true* leader): USV axes x, y, ψ = pose − (leader +
 β); AUV ρ = ‖p − p_d‖ and the controller's LOS angles θ_L, φ_L. Convergence time = the
@@ -45,12 +45,21 @@ the AUV's surge disturbance rejection (Υ on u only) and measures τ_u transmiss
 from __future__ import annotations
 
 import dataclasses
+import functools
 import os
 from concurrent.futures import ProcessPoolExecutor
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
+import auv_marl
+from auv_marl import functional, rollout
+from auv_marl.baselines.drpsc.controller import TeamController, make_law
+from auv_marl.baselines.drpsc.observer import _wrap_heading
+from auv_marl.baselines.drpsc.params import AUV_GAINS, USV_GAINS
+from auv_marl.baselines.drpsc.policy import team_controller
+from auv_marl.baselines.pure import DRPSCController
+from auv_marl.envs import core
 from auv_marl.evaluation.spread import PerturbedStarts, format_spread, rate, spread
 
 CONTROLLERS = ("drpsc", "ftsmc", "smc")
@@ -99,6 +108,205 @@ FIGURES = ("convergence_time_s", "control_sd", "rmse_normal", "rmse_large", "rms
 """Per-start figures (``tau_u_steady_pct``: see :func:`measure_start`)."""
 
 
+CHUNK = 100
+"""Steps per compiled scan; longer runs call it repeatedly (one compile serves any length)."""
+
+
+class Trace(NamedTuple):
+    """Per-step records of a run (leading axis: step; from :func:`simulate_batch`: run, step).
+
+    Attributes:
+        errors: (N, 3) tracking errors after the step against the *true* leader: USV
+            x, y, ψ [m, rad]; AUV ρ = ‖p − p_d‖ [m] and the controller's θ_L, φ_L [rad].
+        commands: (N, 3) actuator-held commands τ_E [N, N·m].
+        estimate_error: (N,) ‖χ̂ − χ_L‖ of the PTSO after the step.
+
+    """
+
+    errors: Any
+    commands: Any
+    estimate_error: Any
+
+
+class Start(NamedTuple):
+    """One run of :func:`simulate_batch`.
+
+    Episode ``seed`` (reset and network-noise key), disturbance factor ``scale``, factor
+    ``gain`` on the plant's inputs (0: do nothing).
+    """
+
+    seed: int
+    scale: float = 1.0
+    gain: float = 1.0
+
+
+@dataclasses.dataclass(frozen=True)
+class PolicyActions:
+    """A ``DRPSCController`` whose commands reach the plant as the ``drpsc`` Policy's do.
+
+    The held fractions pass the float32 cast of the env's action space before the input
+    limits scale them; ``gain`` multiplies the result (1: the controller; 0: the do-nothing
+    negative control, whose controller still runs, observer and triggers included).
+    """
+
+    base: DRPSCController
+    gain: Any = 1.0
+    name: str = "drpsc"
+
+    def init(self, spec: Any, state: functional.EnvState, xp: Any) -> Any:
+        """The base controller's initial state."""
+        return self.base.init(spec, state, xp)
+
+    def act(self, spec: Any, state: functional.EnvState, policy_state: Any, key: Any,
+            xp: Any) -> tuple:
+        """``gain`` × the Policy's held commands; transmit off."""
+        fractions, policy_state = self.base.fractions(spec, state, policy_state, key, xp)
+        controls = tuple(
+            self.gain * (f.astype(xp.float32).astype(xp.float64) * xp.asarray(g.input_limit))
+            for f, g in zip(fractions, spec.groups))
+        return controls, xp.zeros(spec.n_followers, dtype=bool), policy_state
+
+
+class _Scaled:
+    """``factor`` × a disturbance model (the scenario's disturbances are linear in scale)."""
+
+    def __init__(self, base: Any, factor: Any) -> None:
+        self.base, self.factor = base, factor
+
+    def value(self, t: Any, xp: Any) -> Any:
+        return self.factor * self.base.value(t, xp)
+
+
+def _trace(spec: Any, state: functional.EnvState, policy_state: Any, obs: Any, reward: Any,
+           info: Any) -> Trace:
+    """The :class:`Trace` of one step (the ``record`` of ``rollout.scan_from``)."""
+    _, xp = functional.jax_namespace()
+    s, lead = state.core, state.core.leader
+    offsets = core.formation_offsets(spec, s.step * spec.dt,
+                                     xp.full((spec.n_followers,), lead[3]), xp)
+    rows = []
+    for group, x, e in zip(spec.groups, s.groups, policy_state.errors):
+        off = offsets[group.start:group.start + group.count]
+        if group.model.has_depth:  # AUV: 3-D distance and the LOS angles
+            d = x[:, :3] - lead[:3] - off
+            rows.append(xp.concatenate([xp.sqrt(xp.sum(d * d, axis=1))[:, None], e[:, 1:]], 1))
+        else:
+            rows.append(xp.stack([x[:, 0] - lead[0] - off[:, 0], x[:, 1] - lead[1] - off[:, 1],
+                                  _wrap(x[:, 2] - lead[3])], axis=1))
+    diff = _wrap_heading(policy_state.observer.estimate - lead[None, :], xp)
+    return Trace(errors=xp.concatenate(rows, axis=0),
+                 commands=xp.concatenate([t.held for t in policy_state.trigger], axis=0),
+                 estimate_error=xp.sqrt(xp.sum(diff * diff, axis=1)))
+
+
+def make_runner(team: TeamController, steps: int, batched: bool = False):
+    """Jitted ``run(state, policy_state, scale, gain, key) -> (state, policy_state, Trace)``.
+
+    ``steps`` closed-loop steps of ``rollout.scan_from`` on ``team.spec`` with every
+    disturbance × ``scale`` (traced: one compile serves every level) and the controller
+    :class:`PolicyActions` (``team``, ``gain``), from an ``EnvState`` and ``ControllerState``;
+    the run does not end at the scenario's ``max_steps``. ``batched``: vmapped over a
+    leading axis of every argument. Call under ``jax.enable_x64(True)``.
+    """
+    jax, _ = functional.jax_namespace()
+    scenario = dataclasses.replace(team.spec.scenario, max_steps=int(np.iinfo(np.int32).max))
+    spec = dataclasses.replace(team.spec, scenario=scenario)
+    base, record = DRPSCController(team=team), functools.partial(_trace, spec)
+
+    def run(state, policy_state, scale, gain, key):
+        groups = tuple(g if g.disturbance is None
+                       else dataclasses.replace(g, disturbance=_Scaled(g.disturbance, scale))
+                       for g in spec.groups)
+        state, policy_state, trace, _ = rollout.scan_from(
+            dataclasses.replace(spec, groups=groups), PolicyActions(base, gain), state,
+            policy_state, jax.random.fold_in(key, state.core.step), steps, record)
+        return state, policy_state, trace
+
+    return jax.jit(jax.vmap(run) if batched else run)
+
+
+_RUNNERS: dict[tuple, Any] = {}
+
+
+def _runner(team: TeamController, steps: int, batched: bool):
+    """:func:`make_runner`, cached; building one for another team drops the previous team's."""
+    key = (id(team), steps, batched)
+    if key not in _RUNNERS:
+        for old in [k for k in _RUNNERS if k[0] != id(team)]:
+            del _RUNNERS[old]
+        _RUNNERS[key] = (team, make_runner(team, steps, batched))
+    return _RUNNERS[key][1]
+
+
+def initial(team: TeamController, spec: Any, seed: int) -> tuple:
+    """``(EnvState, ControllerState)`` at the start of a run (numpy).
+
+    The state is ``functional.reset(spec, default_rng(seed))``, i.e. ``FormationEnv.reset(seed)``
+    of ``spec``'s env (its ``initial_position_jitter`` applies); the controller's ``init``.
+    """
+    state, _ = functional.reset(spec, np.random.default_rng(seed))
+    return state, DRPSCController(team=team).init(spec, state, np)
+
+
+def start_carry(team: TeamController, spec: Any, start: Start) -> tuple:
+    """``(state, policy_state, scale, gain, key)`` of a run (:func:`initial`; numpy)."""
+    jax, _ = functional.jax_namespace()
+    state, policy_state = initial(team, spec, start.seed)
+    return (state, policy_state, np.float64(start.scale), np.float64(start.gain),
+            np.asarray(jax.random.PRNGKey(start.seed)))
+
+
+def simulate_batch(team: TeamController, spec: Any, starts: Any, steps: int,
+                   vectorize: bool = True) -> tuple[Any, Trace]:
+    """Run every :class:`Start` of ``starts`` for ``steps`` steps (:func:`make_runner`).
+
+    Each run begins at :func:`start_carry` and goes in compiled chunks of ``CHUNK`` steps
+    (cached per team: one compile serves any length and level). With ``vectorize`` the
+    starts run side by side (``jax.vmap``); without, one after another through the
+    single-run chunk, which is cheaper to compile (docs/baselines/drpsc.md compares them).
+
+    Returns:
+        ``((final CoreStates, final ControllerStates), Trace)``, numpy, run axis first.
+
+    """
+    jax, jnp = functional.jax_namespace()
+    starts = list(starts)
+    if not starts:
+        raise ValueError("simulate_batch: no starts")
+    if spec.n_followers != team.spec.n_followers:
+        raise ValueError("simulate_batch: spec is not the team's scenario")
+    flat = [jax.tree_util.tree_flatten(start_carry(team, spec, s)) for s in starts]
+    treedef, runs = flat[0][1], [leaves for leaves, _ in flat]
+    if vectorize:  # stacked on the host: no device op per leaf
+        runs = [[np.stack(x) for x in zip(*runs)]]
+    finals, traces = [], []
+    with jax.enable_x64(True):
+        for leaves in runs:
+            carry = treedef.unflatten([jnp.asarray(x) for x in leaves])
+            parts, done = [], 0
+            while done < steps:
+                n = min(CHUNK, steps - done)
+                *state, trace = _runner(team, n, vectorize)(*carry)
+                carry = (*state, *carry[2:])
+                parts.append(trace)
+                done += n
+            finals.append(jax.device_get((carry[0].core, carry[1])))
+            parts = jax.device_get(parts)
+            traces.append(Trace(*(np.concatenate(p, axis=int(vectorize)) for p in zip(*parts))))
+    if vectorize:
+        return finals[0], traces[0]
+    return (jax.tree_util.tree_map(lambda *xs: np.stack(xs), *finals),
+            Trace(*(np.stack(f) for f in zip(*traces))))
+
+
+def simulate(spec: Any, team: TeamController, steps: int, scale: float = 1.0, seed: int = 0,
+             gain: float = 1.0) -> tuple[Any, Trace]:
+    """One run of :func:`simulate_batch`: ``((final CoreState, ControllerState), Trace)``."""
+    jax, _ = functional.jax_namespace()
+    out = simulate_batch(team, spec, [Start(seed, scale, gain)], steps, vectorize=False)
+    return jax.tree_util.tree_map(lambda x: x[0], out)
+
+
 def events_lower_bound(f: np.ndarray, xi1: float, held: float, xi2: float) -> dict[str, float]:
     """Fewest events a held command that cancels ``f`` needs, in closed form.
 
@@ -136,8 +344,6 @@ def make_scenario_env(disturbance_scale: float = 1.0, max_steps: int | None = No
     (``world.ocean.drpsc_auv_disturbance``). ``jitter``: the scenario's
     ``initial_position_jitter`` [m].
     """
-    import auv_marl
-
     scenario = auv_marl.load_scenario(SCENARIO)
     team = []
     for group in scenario.team:
@@ -236,7 +442,7 @@ def measure_start(errors: dict, applied: np.ndarray, est_err: np.ndarray,
 
 
 def run_starts(controller: str, steps: int, starts: PerturbedStarts, do_nothing: bool = False,
-               extra: tuple = (), levels: tuple = LEVELS, team: Any = None,
+               levels: tuple = LEVELS, team: Any = None,
                vectorize: bool = True) -> dict[str, Any]:
     """Every start × level of one controller in one batch (one compile); per-start figures.
 
@@ -248,40 +454,27 @@ def run_starts(controller: str, steps: int, starts: PerturbedStarts, do_nothing:
             no input reaches the plant (the controller's output is multiplied by 0),
             nothing is transmitted to the actuators, and the leader estimate stays at
             χ̂(0). Its figures are the negative control of the claims.
-        extra: Further ``fast_loop.Start`` runs of the same controller to add to the batch
-            (e.g. a start without jitter for the parity check); returned raw.
         levels: Disturbance factors; the first is the normal run.
         team: The ``TeamController`` to run (default: ``team_for(spec, controller)``); pass
-            one to share its compiled loop with other ``fast_loop.simulate`` calls.
+            one to share its compiled loop with other :func:`simulate` calls.
         vectorize: Run the batch side by side (``jax.vmap``) or one run after another
-            through one compiled chunk (``fast_loop.simulate_batch``).
+            through one compiled chunk (:func:`simulate_batch`).
 
     Returns:
         ``figures``: per start ``measure_start(...)``; ``do_nothing``: the same for the
         do-nothing policy (None unless requested); ``final``: per start the tuple of group
         states (n_g, d) at the end of the normal run, ``ends``: per start the (N, 3) errors
         after its first and last step (``do_nothing_final``, ``do_nothing_ends`` likewise);
-        ``extra``: (final states, Trace) of the ``extra`` runs, batch axis first;
         ``info`` (see :func:`measure_start`), ``first_errors``: (steps, N, 3) errors of
         the first start's normal run.
 
     """
-    import jax
-
-    import auv_marl.baselines.drpsc  # noqa: F401  (registers the policies)
-    from auv_marl.baselines.drpsc.fast_loop import Start, Trace, initial_leader, simulate_batch
-    from auv_marl.baselines.drpsc.observer import _wrap_heading
-    from auv_marl.baselines.drpsc.params import AUV_GAINS
-    from auv_marl.envs import core
-
-    env = make_scenario_env(1.0, steps, jitter=starts.jitter)
-    spec = env.spec_core
+    spec = make_scenario_env(1.0, steps, jitter=starts.jitter).spec_core
     team = team_for(spec, controller) if team is None else team
     seeds = list(starts.seeds)
     gains = (1.0, 0.0) if do_nothing else (1.0,)
-    batch = [Start(env, s, level, gain) for gain in gains for level in levels for s in seeds]
-    batch += list(extra)
-    (final, ctrl), trace = simulate_batch(team, batch, steps, vectorize=vectorize)
+    batch = [Start(s, level, gain) for gain in gains for level in levels for s in seeds]
+    (final, ctrl), trace = simulate_batch(team, spec, batch, steps, vectorize=vectorize)
     limits = np.concatenate([np.broadcast_to(np.asarray(g.input_limit, float), (g.count, 3))
                              for g in spec.groups])
     agents = list(spec.agent_names)
@@ -299,15 +492,12 @@ def run_starts(controller: str, steps: int, starts: PerturbedStarts, do_nothing:
     t_ob = int(round(T_OB_S / dt)) - 1
     per_gain = len(levels) * len(seeds)
     out: dict[str, Any] = {"info": info, "first_errors": trace.errors[0], "do_nothing": None}
+    lead0 = np.asarray(spec.initial_leader)
     for g, gain in enumerate(gains):
         figures, finals, ends = [], [], []
         for k, seed in enumerate(seeds):
             rows = [g * per_gain + j * len(seeds) + k for j in range(len(levels))]
-            env.reset(seed=seed)
-            lead0 = np.asarray(env.core_state.leader)
-            est0 = team.observer.initial
-            if est0 is None:
-                est0 = np.broadcast_to(initial_leader(spec, env.core_state), (len(agents), 8))
+            est0 = np.asarray(initial(team, spec, seed)[1].observer.estimate)
             err0 = np.linalg.norm(_wrap_heading(est0 - lead0, np), axis=1)
             errors = {level: trace.errors[r] for level, r in zip(levels, rows)}
             if gain:
@@ -331,18 +521,11 @@ def run_starts(controller: str, steps: int, starts: PerturbedStarts, do_nothing:
         prefix = "" if gain else "do_nothing_"
         out["figures" if gain else "do_nothing"] = figures
         out[prefix + "final"], out[prefix + "ends"] = finals, ends
-    n = len(gains) * per_gain
-    out["extra"] = (
-        jax.tree_util.tree_map(lambda x: np.asarray(x)[n:], final),
-        Trace(*(np.asarray(f)[n:] for f in trace))) if extra else None
     return out
 
 
 def team_for(spec: Any, controller: str):
     """The ``TeamController`` of ``controller`` (a key of the policy table) on ``spec``."""
-    import auv_marl.baselines.drpsc  # noqa: F401
-    from auv_marl.baselines.drpsc.policy import team_controller
-
     law, trigger = _POLICY[controller]
     return team_controller(spec, law, trigger)
 
@@ -660,10 +843,6 @@ def trigger_ablation(steps: int = 5000, seed: int = 0, scale: float = 1.0,
             reading of §5.1's f_ƛ,A, see ``make_scenario_env``).
 
     """
-    import auv_marl.baselines.drpsc  # noqa: F401
-    from auv_marl.baselines.drpsc.fast_loop import simulate
-    from auv_marl.baselines.drpsc.policy import team_controller
-
     env = make_scenario_env(1.0, steps, pitch_yaw=pitch_yaw)
     start = int(round(STEADY_FROM_S / env.spec_core.dt))
     rows = []
@@ -675,7 +854,7 @@ def trigger_ablation(steps: int = 5000, seed: int = 0, scale: float = 1.0,
         if continuous:
             for g in team.groups:
                 g.trigger.xi1[:], g.trigger.xi2[:] = 0.0, 0.0
-        (_, ctrl), trace = simulate(env, team, steps, scale=scale, seed=seed)
+        (_, ctrl), trace = simulate(env.spec_core, team, steps, scale=scale, seed=seed)
         auv = [i for g in team.groups if g.auv
                for i in range(g.spec.start, g.spec.start + g.spec.count)]
         pct = 100.0 * np.concatenate([np.asarray(t.count) for t in ctrl.trigger]) / steps
@@ -709,9 +888,6 @@ def disturbance_variation_events(steps: int = 35_000, scale: float = 1.0,
     ``turning_points`` and ``max_step_change``, for ``held`` = max |τ_E| per channel (default
     0: θ = ξ₂).
     """
-    import auv_marl.baselines.drpsc  # noqa: F401
-    from auv_marl.baselines.drpsc.params import AUV_GAINS, USV_GAINS
-
     env = make_scenario_env(scale, steps)
     t = np.arange(steps + 1) * env.spec_core.dt
     out: dict[str, Any] = {}
@@ -748,8 +924,6 @@ def surge_team(spec: Any, upsilon_u: float):
     triggers stay at §5.1. The PTADS (eq. 38) is left as it is: it only acts while the
     command saturates (χ_c decays to 0 once Δτ = 0), so it does not reject f_u.
     """
-    from auv_marl.baselines.drpsc.controller import make_law
-
     team = team_for(spec, "drpsc")
     for grp in team.groups:
         if grp.auv:
@@ -773,9 +947,6 @@ def surge_rejection_sweep(upsilons: tuple = SURGE_UPSILONS, steps: int = FULL_ST
     With ``plots_dir`` it writes ``drpsc_surge_sweep.png`` (τ_u % against ρ RMSE, the
     medians with their ranges, and ``PAPER_AUV_POINT``).
     """
-    from auv_marl.baselines.drpsc.fast_loop import Start, simulate_batch
-    from auv_marl.baselines.drpsc.params import AUV_GAINS
-
     starts = starts or PerturbedStarts(n=5)
     env = make_scenario_env(1.0, steps, jitter=starts.jitter)
     spec = env.spec_core
@@ -790,8 +961,8 @@ def surge_rejection_sweep(upsilons: tuple = SURGE_UPSILONS, steps: int = FULL_ST
     for ups in upsilons:
         team = surge_team(spec, ups)
         grp = next(g for g in team.groups if g.auv)
-        batch = [Start(env, s, 1.0, 1.0) for s in starts.seeds]
-        (_, ctrl), trace = simulate_batch(team, batch, steps,
+        batch = [Start(s) for s in starts.seeds]
+        (_, ctrl), trace = simulate_batch(team, spec, batch, steps,
                                           vectorize=starts.n * steps >= VMAP_FROM)
         i = grp.spec.start
         k = team.groups.index(grp)

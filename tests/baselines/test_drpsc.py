@@ -1,5 +1,6 @@
-"""DRPSC (Liu et al., JMSE 2025, 13, 1428): parity of the fast loop, unit checks of the
-parts, and the paper's closed-loop claims as rates over perturbed starts.
+"""DRPSC (Liu et al., JMSE 2025, 13, 1428): parity of the engine run with the env's host
+episode, unit checks of the parts, and the paper's closed-loop claims as rates over
+perturbed starts.
 
 Every closed-loop claim is evaluated on each of ``STARTS`` (10 episode seeds, followers'
 initial positions jittered by 1e-6 m, each seed with its own model-uncertainty draw) and
@@ -17,7 +18,6 @@ import pytest
 
 import auv_marl
 import auv_marl.baselines.drpsc  # noqa: F401
-from auv_marl.baselines.drpsc.fast_loop import simulate
 from auv_marl.baselines.drpsc.policy import team_controller
 from auv_marl.baselines.drpsc.triggers import MemoryTrigger, RelativeTrigger
 from auv_marl.baselines.policy import list_policies, make_policy
@@ -30,11 +30,13 @@ from auv_marl.evaluation.reproduce_drpsc import (
     events_lower_bound,
     make_scenario_env,
     run_starts,
+    simulate,
     usv_axis_faster,
 )
 from auv_marl.evaluation.spread import PerturbedStarts
+from auv_marl.rollout import run_episode
 
-PARITY_STEPS = 100  # one compiled chunk of the fast loop (fast_loop.CHUNK)
+PARITY_STEPS = 100  # one compiled chunk of the engine run (reproduce_drpsc.CHUNK)
 RATE_STEPS = 2500  # 25 s: past the AUV's settling (paper: 15 s) and every USV transient
 STARTS = PerturbedStarts(n=10, jitter=1e-6)
 NEED = 9  # a claim must hold in >= NEED of the STARTS
@@ -43,16 +45,17 @@ PAIRS = {"drpsc": ("drpsc", "memory"), "smc": ("smc", "relative"),
 
 
 def _env_trace(name: str, scale: float, steps: int, backend: str = "numpy"):
-    """FormationEnv + policy: held commands and stacked vehicle states per step."""
+    """The env's host episode (``rollout.run_episode``, seed 0) under the Policy ``name``:
+    held commands and stacked vehicle states per step."""
     env = make_scenario_env(scale, steps)
     policy = make_policy(name, backend=backend)
-    env.reset(seed=0)
-    policy.reset(env, 0)
     held, states = [], []
-    for _ in range(steps):
-        env.step(policy.act(env.local_views()))
+
+    def record(env, infos):
         held.append(policy.held())
         states.append(np.concatenate([x.ravel() for x in env.core_state.groups]))
+
+    run_episode(env, policy, 0, steps, hooks=[record])
     return np.array(held), np.array(states), policy
 
 
@@ -72,7 +75,8 @@ def runs():
     """
     plain = make_scenario_env(1.0, PARITY_STEPS)
     team = team_controller(plain.spec_core, *PAIRS["drpsc"])
-    out = {"parity": {s: simulate(plain, team, PARITY_STEPS, scale=s) for s in (1.0, 5.0)}}
+    out = {"parity": {s: simulate(plain.spec_core, team, PARITY_STEPS, scale=s)
+                      for s in (1.0, 5.0)}}
     out["drpsc"] = run_starts("drpsc", RATE_STEPS, STARTS, do_nothing=True, team=team,
                               vectorize=False)
     for name in COMPARATORS:
@@ -97,22 +101,23 @@ def test_policies_registered():
 
 
 def _check_parity(runs, env_runs):
-    # The jitted closed loop used by the reproduction must follow FormationEnv + policy
-    # step for step, at both disturbance levels (the 5x level is the env built with scale 5).
+    # The engine run of the reproduction (rollout.scan_from, the pure DRPSC controller, the
+    # disturbance scaled by a traced factor) must follow the env's host episode under the
+    # Policy step for step, at both levels (the 5x level is the env built with scale 5).
     for scale, (held, states, policy) in env_runs.items():
         (final, ctrl), trace = runs[scale]
         assert np.abs(held).max() > 1.0  # a live controller, not zeros
         np.testing.assert_allclose(trace.commands[:PARITY_STEPS], held, rtol=1e-9, atol=1e-9)
         if len(trace.commands) == PARITY_STEPS:
-            fast_states = np.concatenate([np.asarray(x).ravel() for x in final.groups])
-            np.testing.assert_allclose(fast_states, states[-1], rtol=1e-10, atol=1e-10)
+            run_states = np.concatenate([np.asarray(x).ravel() for x in final.groups])
+            np.testing.assert_allclose(run_states, states[-1], rtol=1e-10, atol=1e-10)
             counts = np.concatenate([np.asarray(t.count) for t in ctrl.trigger])
             env_counts = np.concatenate([np.asarray(t.count) for t in policy.state.trigger])
             np.testing.assert_array_equal(counts, env_counts)
     assert np.abs(env_runs[5.0][0] - env_runs[1.0][0]).max() > 1e-3  # the level matters
 
 
-def test_fast_loop_matches_formation_env(runs, env_numpy):
+def test_engine_run_matches_the_host_episode(runs, env_numpy):
     _check_parity(runs["parity"], env_numpy)
 
 
@@ -126,10 +131,10 @@ def test_starts_take_the_env_reset_with_its_jitter(runs):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["smc", "ftsmc"])
-def test_fast_loop_matches_formation_env_comparators(name):
+def test_engine_run_matches_the_host_episode_comparators(name):
     env = make_scenario_env(1.0, PARITY_STEPS)
     team = team_controller(env.spec_core, *PAIRS[name])
-    runs = {s: simulate(env, team, PARITY_STEPS, scale=s) for s in (1.0, 5.0)}
+    runs = {s: simulate(env.spec_core, team, PARITY_STEPS, scale=s) for s in (1.0, 5.0)}
     _check_parity(runs, {s: _env_trace(name, s, PARITY_STEPS) for s in (1.0, 5.0)})
 
 

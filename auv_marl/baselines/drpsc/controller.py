@@ -3,8 +3,9 @@
 :class:`TeamController` holds the constants of one scenario (laws, vehicle maps, triggers,
 observer) and :meth:`TeamController.step` maps ``(ControllerState, onboard inputs) →
 (ControllerState, actuator commands)`` without side effects, written against the array
-namespace ``xp``. The policy (``policy.py``) runs it with numpy or jitted with JAX; the fast
-closed loop (``fast_loop.py``) runs it inside ``jax.lax.scan`` next to ``core.transition``.
+namespace ``xp``. The policy (``policy.py``) runs it with numpy or jitted with JAX; the pure
+controller ``baselines.pure.DRPSCController`` runs it inside ``rollout.scan_from``'s
+``jax.lax.scan`` next to the functional env step.
 
 One step (Algorithm 1 of Liu et al. 2025):
 

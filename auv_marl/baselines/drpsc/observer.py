@@ -31,7 +31,9 @@ Reconstructions (the PDF lost operators):
 
 :meth:`LeaderObserver.step` is pure (state in, state out) and takes the array namespace
 ``xp``, so the same code runs in the numpy policy and in the jitted closed loop
-(``fast_loop``).
+(``rollout.scan_from`` with ``baselines.pure.DRPSCController``). :func:`held_leader` reads
+the leader message of the env's ``state`` channel from the env state (what the policy reads
+from its LocalViews).
 """
 
 from __future__ import annotations
@@ -58,6 +60,25 @@ def _wrap(a: Any) -> Any:
 def _wrap_heading(d: Any, xp: Any) -> Any:
     """Wrap component 3 (ψ) of the last axis of an (…, 8) difference."""
     return xp.concatenate([d[..., :3], _wrap(d[..., 3:4]), d[..., 4:]], axis=-1)
+
+
+def held_leader(spec: Any, state: Any, xp: Any) -> tuple[Any, Any]:
+    """((N, 8) leader message held per follower, advanced by its age; (N,) valid).
+
+    Read from the env's ``state`` channel in ``state`` (an ``envs.core.CoreState`` of
+    ``spec``): the quantities the policy extracts from ``LocalView.messages["state"]``; only
+    pinned followers listen to the leader.
+    """
+    index = [c.name for c in spec.channels].index("state")
+    channel, chan_state = spec.channels[index], state.channels[index]
+    sent = chan_state.held_send_step[1:, 0]
+    row = chan_state.held_payload[1:, 0]
+    valid = (sent >= 0) & xp.asarray(np.asarray(channel.graph.pinning) > 0)
+    age = xp.where(valid, state.step - sent, 0) * spec.dt
+    pos = xp.stack([row[:, j] for j in LEADER_POS], axis=1)
+    vel = xp.stack([row[:, j] for j in LEADER_VEL], axis=1)
+    leader = xp.concatenate([pos + age[:, None] * vel, vel], axis=1)
+    return xp.where(valid[:, None], leader, 0.0), valid
 
 
 class ObserverState(NamedTuple):
