@@ -19,14 +19,14 @@ def test_local_views_are_slices_of_the_batched_views(scenario, helpers):
     for _ in range(15):
         env.step(helpers.sample_actions(env, rng))
     views = batched_views(env.spec_core, env.core_state, env._obs)
-    for name, view in env.local_views().items():
+    for view in env.local_views().values():
         i = view.index
         np.testing.assert_array_equal(view.position, views.positions[i])
         np.testing.assert_array_equal(view.desired_position, views.desired_position[i])
         np.testing.assert_array_equal(view.desired_velocity, views.desired_velocity[i])
         assert view.leader_heading == views.leader_heading[i]
         assert view.steps_since_transmit == views.steps_since_transmit[i]
-        for held, (channel, messages) in zip(views.messages, view.messages.items()):
+        for held, messages in zip(views.messages, view.messages.values()):
             k = len(messages.senders)
             np.testing.assert_array_equal(messages.payload, held.payload[i, :k])
             np.testing.assert_array_equal(messages.age_steps, held.age_steps[i, :k])
