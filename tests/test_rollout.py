@@ -7,7 +7,7 @@ import numpy as np
 import auv_marl
 from auv_marl import functional
 from auv_marl.baselines import make_policy
-from auv_marl.baselines.pure import FormationPDController
+from auv_marl.baselines.pure import FormationPDController, ZeroController
 from auv_marl.rollout import FrameRecorder, TrajectoryRecorder, run_episode, scan_episode
 
 
@@ -28,20 +28,9 @@ def test_host_loop_hooks_see_every_step():
 _pd = FormationPDController()
 
 
-class _Zero:
-    """Negative control: no input at all."""
-
-    name = "zero"
-
-    def init(self, spec, state, xp):
-        return ()
-
-    def act(self, spec, state, policy_state, key, xp):
-        controls = tuple(xp.zeros((g.count, g.model.input_dim)) for g in spec.groups)
-        return controls, xp.ones(spec.n_followers, bool), policy_state
 
 
-_zero = _Zero()
+_zero = ZeroController()
 
 
 def _final_error(spec, act, keys, steps):

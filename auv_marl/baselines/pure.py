@@ -11,6 +11,7 @@ them). It is the base controller of the batched env's trigger mode
 
 Registered (:func:`make_pure_controller`):
 
+- ``zero``: no input (the negative control);
 - ``formation_pd``: the kinematic-AUV formation law of ``FormationPD``
   (``formation_pd.kinematic_formation_controls``);
 - ``drpsc``, ``ftsmc``, ``smc``: the team controller of [DRPSC] (``drpsc.TeamController``,
@@ -53,6 +54,26 @@ class PureController(Protocol):
         ``key`` is a JAX PRNG key under JAX, a numpy Generator under numpy (the controller's
         own randomness, e.g. its private network).
         """
+
+
+@dataclass(frozen=True)
+class ZeroController:
+    """No input at all, every follower transmitting: the negative control of closed-loop claims.
+
+    A claim that also holds for it does not depend on the controller.
+    """
+
+    name: str = "zero"
+
+    def init(self, spec: Any, state: functional.EnvState, xp: Any) -> tuple:
+        """No policy state."""
+        return ()
+
+    def act(self, spec: Any, state: functional.EnvState, policy_state: Any, key: Any,
+            xp: Any) -> tuple:
+        """Zero controls; transmit on."""
+        controls = tuple(xp.zeros((g.count, g.model.input_dim)) for g in spec.groups)
+        return controls, xp.ones(spec.n_followers, dtype=bool), policy_state
 
 
 @dataclass(frozen=True)
@@ -208,6 +229,7 @@ def _pt_adrc(variant: str):
 
 
 _PURE = {
+    "zero": ZeroController,
     "formation_pd": FormationPDController,
     "drpsc": lambda **kw: DRPSCController(**{"law": "drpsc", **kw}),
     "ftsmc": lambda **kw: DRPSCController(**{"law": "ftsmc", "name": "ftsmc", **kw}),
@@ -236,6 +258,7 @@ __all__ = [
     "FormationPDController",
     "PTADRCController",
     "PureController",
+    "ZeroController",
     "list_pure_controllers",
     "make_pure_controller",
 ]

@@ -24,6 +24,7 @@ from auv_marl.baselines.pt_adrc import policy as _registered  # noqa: F401
 from auv_marl.baselines.pt_adrc.observers import TDGains
 from auv_marl.baselines.pt_adrc.utabf import SinusoidalBounds
 from auv_marl.baselines.pt_adrc.virtual_point import virtual_point
+from auv_marl.baselines.pure import ZeroController
 from auv_marl.evaluation.reproduce_pt_adrc import (
     COMPARISON_STEPS,
     CONTROLLERS,
@@ -54,17 +55,6 @@ def _summaries(controller, steps: int = STEPS, t_p: float = T_P, **params) -> li
     return [summarize(trace, t_p) for trace in run_starts(controller, steps, STARTS, **params)]
 
 
-class _Zero:
-    """The pure controller τ ≡ 0 (negative control)."""
-
-    name = "zero"
-
-    def init(self, spec, state, xp):
-        return ()
-
-    def act(self, spec, state, policy_state, key, xp):
-        controls = tuple(xp.zeros((g.count, g.model.input_dim)) for g in spec.groups)
-        return controls, xp.ones(spec.n_followers, dtype=bool), policy_state
 
 
 @pytest.fixture(scope="module")
@@ -75,7 +65,7 @@ def pt_runs():
 @pytest.fixture(scope="module")
 def zero_runs():
     """The same measurement with τ ≡ 0 (measured with PT-ADRC's ℓ and output bounds)."""
-    return _summaries(_Zero())
+    return _summaries(ZeroController())
 
 
 def _rate(summaries, claim) -> dict:

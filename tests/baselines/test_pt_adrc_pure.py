@@ -11,6 +11,7 @@ from auv_marl.baselines.pt_adrc.virtual_point import virtual_point
 from auv_marl.baselines.pure import (
     PTADRCController,
     PureController,
+    ZeroController,
     list_pure_controllers,
     make_pure_controller,
 )
@@ -89,17 +90,6 @@ def _final_errors(controller, keys, n_steps):
     return np.asarray(errors), np.asarray(done), policy_state
 
 
-class _Zero:
-    """The do-nothing control, with the pure controller's interface."""
-
-    name = "zero"
-
-    def init(self, spec, state, xp):
-        return ()
-
-    def act(self, spec, state, policy_state, key, xp):
-        controls = tuple(xp.zeros((g.count, g.model.input_dim)) for g in spec.groups)
-        return controls, xp.ones(spec.n_followers, dtype=bool), policy_state
 
 
 def test_jitted_pt_adrc_reduces_the_formation_error_over_keys():
@@ -108,7 +98,7 @@ def test_jitted_pt_adrc_reduces_the_formation_error_over_keys():
     keys = jax.random.split(jax.random.PRNGKey(0), 5)
     n_steps = 1000  # 10 s: past T_p = 6√2 s
     errors, done, policy_state = _final_errors(make_pure_controller("pt_adrc"), keys, n_steps)
-    zero, _, _ = _final_errors(_Zero(), keys, n_steps)
+    zero, _, _ = _final_errors(ZeroController(), keys, n_steps)
     assert np.all(np.isfinite(errors)) and not np.any(done)
     assert np.all(np.asarray(policy_state.started))
     late = slice(n_steps // 2, None)
