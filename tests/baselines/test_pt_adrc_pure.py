@@ -3,9 +3,7 @@
 import numpy as np
 import pytest
 
-import auv_marl
 from auv_marl import functional
-from auv_marl.baselines import make_policy
 from auv_marl.baselines.pt_adrc.policy import PTADRC
 from auv_marl.baselines.pt_adrc.virtual_point import virtual_point
 from auv_marl.baselines.pure import (
@@ -22,21 +20,8 @@ from auv_marl.training.train import TrainConfig
 SCENARIO = "pt_adrc_spiral_dive"
 
 
-def _host_parity(name: str, steps: int) -> None:
-    env = auv_marl.make_env(SCENARIO)
-    policy = make_policy(name)
-    env.reset(seed=0)
-    policy.reset(env, 0)
-    spec, pure = env.spec_core, make_pure_controller(name)
-    rng = np.random.default_rng(0)
-    state, _ = functional.reset(spec, rng)
-    policy_state = pure.init(spec, state, np)
-    for _ in range(steps):
-        env.step(policy.act(env.local_views()))
-        controls, transmit, policy_state = pure.act(spec, state, policy_state, rng, np)
-        as_actions = tuple((u / g.input_limit).astype(np.float32).astype(float) * g.input_limit
-                           for u, g in zip(controls, spec.groups))
-        state, *_ = functional.step_controls(spec, state, as_actions, transmit, rng)
+def _host_parity(episodes, name: str, steps: int) -> None:
+    env, policy, state, policy_state, transmit = episodes(SCENARIO, name, name, steps, 0)
     for mine, reference in zip(state.core.groups, env.core_state.groups):
         np.testing.assert_array_equal(mine, reference)
     for mine, reference in zip(policy_state, policy.state):
@@ -45,7 +30,7 @@ def _host_parity(name: str, steps: int) -> None:
     assert np.all(transmit) and np.all(policy_state.started)
 
 
-def test_pure_pt_adrc_is_the_pt_adrc_policy():
+def test_pure_pt_adrc_is_the_pt_adrc_policy(policy_and_pure_episodes):
     """The pure controller on ``functional.step_controls`` flies the Policy's episode, bit for bit.
 
     Its τ passes through the float32 action cast a Policy's actions get (the action space is
@@ -53,12 +38,12 @@ def test_pure_pt_adrc_is_the_pt_adrc_policy():
     saturated transient, the start of the unpinned followers one step late (they hold no
     message at step 0: zero input) and the shortened FxTD sub-steps.
     """
-    _host_parity("pt_adrc", 600)
+    _host_parity(policy_and_pure_episodes, "pt_adrc", 600)
 
 
 @pytest.mark.parametrize("name", ["adrc", "fixed_time"])
-def test_pure_comparators_are_their_policies(name):
-    _host_parity(name, 150)
+def test_pure_comparators_are_their_policies(name, policy_and_pure_episodes):
+    _host_parity(policy_and_pure_episodes, name, 150)
 
 
 def test_pt_adrc_pure_controllers_are_registered():
