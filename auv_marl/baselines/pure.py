@@ -204,22 +204,29 @@ class PTADRCController:
         self.config(spec)
         return pt_adrc_controller.initial_state(spec.n_followers, xp)
 
-    def act(self, spec: Any, state: functional.EnvState, policy_state: Any, key: Any,
-            xp: Any) -> tuple:
-        """Saturated τ of every follower; transmit on."""
+    def onboard(self, spec: Any, state: functional.EnvState, xp: Any):
+        """The controller's inputs (``pt_adrc.controller.Onboard``).
+
+        Own states and applied inputs, and the held ``state`` messages of each follower's
+        in-neighbour slots.
+        """
         cfg = self.config(spec)
         s = state.core
-        index = [c.name for c in spec.channels].index("state")
-        channel = s.channels[index]
+        channel = s.channels[[c.name for c in spec.channels].index("state")]
         receivers = np.arange(1, spec.n_followers + 1)[:, None]
         sent = channel.held_send_step[receivers, cfg.senders]
         valid = sent >= 0
-        onboard = pt_adrc_controller.Onboard(
+        return pt_adrc_controller.Onboard(
             step=s.step, states=xp.concatenate(s.groups, axis=0),
             applied=xp.concatenate(s.applied, axis=0),
             payload=channel.held_payload[receivers, cfg.senders],
             age=xp.where(valid, s.step - sent, 0), valid=valid)
-        tau, policy_state, _ = pt_adrc_controller.step(cfg, policy_state, onboard, xp)
+
+    def act(self, spec: Any, state: functional.EnvState, policy_state: Any, key: Any,
+            xp: Any) -> tuple:
+        """Saturated τ of every follower; transmit on."""
+        tau, policy_state, _ = pt_adrc_controller.step(self.config(spec), policy_state,
+                                                       self.onboard(spec, state, xp), xp)
         controls = tuple(tau[g.start:g.start + g.count] for g in spec.groups)
         return controls, xp.ones(spec.n_followers, dtype=bool), policy_state
 

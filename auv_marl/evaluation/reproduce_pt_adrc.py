@@ -98,16 +98,9 @@ class _PolicyLoop(PTADRCController):
 
     def act(self, spec: Any, state: Any, policy_state: _Checked, key: Any, xp: Any) -> tuple:
         """``PTADRCController.act``, keeping ``Diagnostics.ready`` and the failure code."""
-        cfg, s = self.cfg, state.core
-        channel = s.channels[[c.name for c in spec.channels].index("state")]
-        receivers = np.arange(1, spec.n_followers + 1)[:, None]
-        sent = channel.held_send_step[receivers, cfg.senders]
-        onboard = pt_adrc_controller.Onboard(
-            step=s.step, states=xp.concatenate(s.groups, axis=0),
-            applied=xp.concatenate(s.applied, axis=0),
-            payload=channel.held_payload[receivers, cfg.senders],
-            age=xp.where(sent >= 0, s.step - sent, 0), valid=sent >= 0)
-        tau, new, diag = pt_adrc_controller.step(cfg, policy_state.controller, onboard, xp)
+        cfg = self.cfg
+        tau, new, diag = pt_adrc_controller.step(cfg, policy_state.controller,
+                                                 self.onboard(spec, state, xp), xp)
         # controller.raise_failures, for its first failed follower
         failed = diag.ready & ~(diag.inside & diag.td_finite
                                 & (diag.td_substeps <= TD_MAX_SUBSTEPS))
