@@ -34,8 +34,10 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from auv_marl.comm import register_jax_pytrees as register_comm
 from auv_marl.comm import sample_channel_noise
 from auv_marl.dynamics import perturb_params
+from auv_marl.dynamics import register_jax_pytrees as register_dynamics
 from auv_marl.envs import core
 from auv_marl.envs.build import CoreSpec, build_core_spec
 from auv_marl.scenario import Scenario, load_scenario
@@ -112,9 +114,6 @@ def jax_namespace():
     """
     import jax
     import jax.numpy as jnp
-
-    from auv_marl.comm import register_jax_pytrees as register_comm
-    from auv_marl.dynamics import register_jax_pytrees as register_dynamics
 
     register_dynamics()
     register_comm()

@@ -18,6 +18,7 @@ from auv_marl import functional
 from auv_marl.envs import core
 from auv_marl.envs.build import build_core_spec
 from auv_marl.envs.metrics import EpisodeMetrics
+from auv_marl.envs.render import Renderer
 from auv_marl.envs.views import LocalView, build_views, link_tables
 from auv_marl.scenario import Scenario, load_scenario, scenario_env_id
 
@@ -482,8 +483,6 @@ class FormationEnv(ParallelEnv):
             return None
         if self._state is None:
             raise RuntimeError("call reset() before render()")
-        from auv_marl.envs.render import Renderer
-
         if self._renderer is None:
             self._renderer = Renderer(self.spec_core, human=self.render_mode == "human")
         frame = self._renderer.draw(self._state, self._metrics)

@@ -43,8 +43,15 @@ from typing import Any
 
 import numpy as np
 
+import auv_marl
+import auv_marl.baselines.backstepping as bs
+import auv_marl.baselines.empc  # noqa: F401  (registers empc, mpc)
+from auv_marl.baselines import make_policy
+from auv_marl.dynamics.integrators import integrate_model
+from auv_marl.envs import core
 from auv_marl.evaluation.spread import PerturbedStarts, format_spread, rate, spread
 from auv_marl.rollout import run_episode
+from auv_marl.world.obstacles import make_obstacles
 
 SCENARIOS = {"A": "empc_obstacle_free", "B": "empc_obstacles"}
 POLICIES = ("empc", "mpc", "backstepping", "backstepping_saturated",
@@ -122,12 +129,6 @@ def settling_time(errors: np.ndarray, times: np.ndarray, band: float) -> float |
 def _episode(scenario: str, policy_name: str, seed: int, steps: int | None,
              jitter: float = 0.0) -> dict[str, Any]:
     """One seeded episode (initial positions jittered by ``jitter`` m) and its metrics."""
-    import auv_marl
-    import auv_marl.baselines.backstepping as bs
-    import auv_marl.baselines.empc  # noqa: F401  (registers empc, mpc)
-    from auv_marl.baselines import make_policy
-    from auv_marl.envs import core
-
     overrides: dict[str, Any] = {"initial_position_jitter": jitter}
     if steps is not None:
         overrides["max_steps"] = steps
@@ -325,8 +326,6 @@ _LEADER_VELOCITY = np.array([0.8, 1.2, 0.7])
 @functools.lru_cache(maxsize=1)
 def _field_geometry() -> tuple[np.ndarray, np.ndarray]:
     """Scenario B's formation slots (world-frame offsets) and the followers' initial positions."""
-    import auv_marl
-
     env = auv_marl.make_env(FIELD_SCENARIO, max_steps=1)
     heading = math.atan2(_LEADER_VELOCITY[1], _LEADER_VELOCITY[0])
     slots = np.asarray(env.spec_core.formation.offsets(0.0, heading))
@@ -348,8 +347,6 @@ def random_obstacle_field(seed: int, kinds: tuple = FIELD_KINDS,
     ``start_clear`` from the followers' initial positions.  A field of no config: the format of
     ``make_env(FIELD_SCENARIO, obstacles=...)``.
     """
-    from auv_marl.world.obstacles import make_obstacles
-
     slots, initial = _field_geometry()
     line = _LEADER_START + np.linspace(0.0, 60.0, 601)[:, None] * _LEADER_VELOCITY
     rng = np.random.default_rng(seed)
@@ -392,12 +389,6 @@ def run_random_field(field_seed: int, policy_name: str = "empc", steps: int = FI
     too (``fine_min_clearance``); ``fine_grid_error`` is the largest distance between the
     re-integrated end of a step and the env's next state (RK4 over dt vs. over dt/substeps).
     """
-    import auv_marl
-    import auv_marl.baselines.empc  # noqa: F401
-    from auv_marl.baselines import make_policy
-    from auv_marl.dynamics.integrators import integrate_model
-    from auv_marl.envs import core
-
     if obstacles is None:
         obstacles = random_obstacle_field(field_seed)
     env = auv_marl.make_env(FIELD_SCENARIO, obstacles=obstacles,

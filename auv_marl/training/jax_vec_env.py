@@ -21,6 +21,7 @@ import gymnasium
 import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
+from auv_marl.envs.render import Renderer
 from auv_marl.envs.vector import BatchedFormationEnv
 
 
@@ -133,8 +134,6 @@ class JaxFormationVecEnv(VecEnv):
     def get_images(self) -> list[np.ndarray]:
         """One RGB frame per row: the row's copy drawn by the FormationEnv renderer."""
         import jax
-
-        from auv_marl.envs.render import Renderer
 
         if self.batched.state is None:
             raise RuntimeError("call reset() before get_images()")
